@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.22)
+project(rilievo VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RILIEVO_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+# Every dependency comes from Debian's packages; when one is missing, name the package to install.
+macro(rilievo_require name debian_package)
+  find_package(${name} ${ARGN} QUIET)
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "Rilievo needs ${name}: install it with `apt-get install ${debian_package}` "
+                        "(or run scripts/deps.sh, which installs everything).")
+  endif()
+  message(STATUS "Found ${name} ${${name}_VERSION}")
+endmacro()
+
+rilievo_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
+rilievo_require(OpenMesh libopenmesh-dev)
+rilievo_require(CGAL libcgal-dev)
+rilievo_require(nlohmann_json nlohmann-json3-dev 3)
+rilievo_require(CLI11 libcli11-dev)
+
+# SuiteSparse 5 ships no CMake package: look for CHOLMOD's header and library directly.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+find_library(SUITESPARSE_CONFIG_LIBRARY suitesparseconfig)
+if(NOT CHOLMOD_INCLUDE_DIR OR NOT CHOLMOD_LIBRARY OR NOT SUITESPARSE_CONFIG_LIBRARY)
+  message(FATAL_ERROR "Rilievo needs CHOLMOD (SuiteSparse): install it with `apt-get install libsuitesparse-dev` "
+                      "(or run scripts/deps.sh, which installs everything).")
+endif()
+message(STATUS "Found CHOLMOD: ${CHOLMOD_LIBRARY}")
+add_library(rilievo_cholmod INTERFACE)
+target_include_directories(rilievo_cholmod INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(rilievo_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
+
+add_subdirectory(native)
+
+if(RILIEVO_BUILD_TESTS)
+  rilievo_require(GTest libgtest-dev)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

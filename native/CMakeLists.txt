@@ -1,0 +1,44 @@
+# The core: a static library with no Python and no Blender in it.
+add_library(rilievo_core STATIC
+  src/attach.cpp
+  src/back_handles.cpp
+  src/cholmod_factor.cpp
+  src/enhance.cpp
+  src/frame.cpp
+  src/handles_io.cpp
+  src/locate.cpp
+  src/mesh.cpp
+  src/mesh_io.cpp
+  src/params.cpp
+  src/operators.cpp
+  src/parts.cpp
+  src/pipeline.cpp
+  src/quality.cpp
+  src/raster.cpp
+  src/report.cpp
+  src/shapes.cpp
+  src/solver.cpp
+  src/targets.cpp
+  src/topology.cpp
+  src/voxel_grid.cpp
+)
+target_include_directories(rilievo_core
+  PUBLIC include
+  PRIVATE src)
+target_link_libraries(rilievo_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE OpenMeshCore CGAL::CGAL rilievo_cholmod)
+target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rilievo_core PRIVATE -Wall -Wextra)
+endif()
+
+add_executable(rilievo cli/main.cpp)
+target_link_libraries(rilievo PRIVATE rilievo_core CLI11::CLI11)
+# The CLI sits at the top of the build tree, where the README and scripts look for it.
+set_target_properties(rilievo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# Writes a generated sample mesh: how the demo and the benchmark get meshes without shipping any.
+add_executable(rilievo_shapes cli/shapes_main.cpp)
+target_link_libraries(rilievo_shapes PRIVATE rilievo_core CLI11::CLI11)
+set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

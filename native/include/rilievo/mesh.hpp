@@ -1,0 +1,28 @@
+#pragma once
+// A triangle mesh as two plain matrices, so the API carries no mesh library's types.
+#include <Eigen/Core>
+
+#include <stdexcept>
+#include <string>
+
+namespace rilievo {
+
+using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;  // n × 3 positions
+using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;        // m × 3 vertex indices
+
+struct Mesh {
+  Vertices vertices;
+  Faces faces;
+};
+
+// Raised for input the caller can fix (bad mesh, bad parameter, bad handle file). The CLI
+// prints its message as the one-line reason; the Python module turns it into ValueError.
+class InputError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// Throws InputError unless the mesh has faces, finite coordinates and valid face indices.
+void validate_mesh(const Mesh& mesh);
+
+}  // namespace rilievo

@@ -1,0 +1,77 @@
+#pragma once
+// One parameter struct per pipeline stage, with the paper's defaults.
+#include <Eigen/Core>
+
+#include <optional>
+#include <string>
+
+namespace rilievo {
+
+// Stage 1a: the relief frame. The viewer looks along `view`; `up` fixes the roll.
+struct FrameParams {
+  Eigen::Vector3d view{0.0, 0.0, -1.0};
+  std::optional<Eigen::Vector3d> up;  // default: +y, or +z when `view` is parallel to y
+};
+
+// Stage 1b: initial location [paper 3.1].
+struct LocateParams {
+  double alpha = 0.4;       // linear depth compression, d = α·d̄, in (0, 1]
+  int raster_resolution = 0;  // depth-sampling pixels on the longest side; 0 = chosen from the mesh
+};
+
+// Stage 2: back-handle candidates and voxel clustering [3.2].
+struct BackHandleParams {
+  double theta_deg = 10.0;  // max angle between a candidate's normal and −z
+  double vd = 0.1;          // min distance (normalized units) to any vertex behind the plane
+  int grid = 20;            // N of the N×N×N clustering grid in the unit cube
+};
+
+// Stage 3: attaching points [3.2].
+struct AttachParams {
+  double t = 0.7;   // normalized-depth threshold in [0, 1]
+  int groups = 10;  // m uniform groups along x; the top and bottom of each are kept
+};
+
+// Stage 5: connection handles between topologically separate parts [3.3].
+struct ConnectParams {
+  bool enabled = true;
+  std::optional<double> epsilon;  // pairing distance in input units; default: mean edge length
+  int grid = 20;                  // N of the voxel grid used to find close pairs
+};
+
+// Stage 6: detail enhancement [3.4].
+struct EnhanceParams {
+  std::optional<double> beta;    // angle scale; empty = auto (1.0 when α > 0.6, else 2.0)
+  int smoothing_iterations = 10;  // Laplacian filtering passes that give the smoothed normals n°
+};
+
+enum class Method { Paper, Compress, Laplacian, AttachOnly };
+
+// Stage 7: attachment solve [3.4].
+struct SolveParams {
+  int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane
+};
+
+enum class OutputFrame { Relief, Input };
+
+struct ReliefParams {
+  FrameParams frame;
+  LocateParams locate;
+  BackHandleParams back_handles;
+  AttachParams attach;
+  ConnectParams connect;
+  EnhanceParams enhance;
+  SolveParams solve;
+  Method method = Method::Paper;
+  OutputFrame output_frame = OutputFrame::Relief;
+};
+
+// Throws InputError naming the first parameter out of range.
+void validate_params(const ReliefParams& params);
+
+double resolved_beta(const EnhanceParams& enhance, double alpha);
+
+std::string method_name(Method method);
+Method parse_method(const std::string& name);  // throws InputError for an unknown name
+
+}  // namespace rilievo

@@ -1,0 +1,94 @@
+#pragma once
+// The pipeline's entry points: a one-off make_relief() and a ReliefSolver that keeps its
+// factorization for re-solves.
+#include <rilievo/handles.hpp>
+#include <rilievo/mesh.hpp>
+#include <rilievo/params.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace rilievo {
+
+// Measured in the relief frame against the rotated input, over its front-visible vertices.
+struct Quality {
+  double mna_deg = 0.0;             // mean angle between input and relief vertex normals
+  double normal_psnr_db = 0.0;      // PSNR of the front-view normal maps (512 px)
+  double front_visible_kept = 0.0;  // share of front-visible vertices still front-visible
+  double front_cut = 0.0;           // share of front-visible vertices behind the plane
+  double depth_ratio = 0.0;         // relief depth / input depth extent
+  double cusp_share = 0.0;          // share of the Laplacian residual sitting on handles
+};
+
+struct InputSummary {
+  int vertices = 0;
+  int faces = 0;
+  int parts = 0;
+  double depth_extent = 0.0;  // along the view, input units
+};
+
+struct PartSummary {
+  int total = 0;
+  int attached = 0;   // has a back handle or attaching point of its own
+  int connected = 0;  // reached only through connection handles
+  int fallback = 0;   // neither: moved by the interpolated movement, shape still solved
+};
+
+struct StageTime {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+struct Relief {
+  Vertices vertices;      // input's vertex order; relief frame (z = 0 plane) or input frame
+  Eigen::VectorXd depth;  // height above the plane, input units
+  HandleSets handles;
+  std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
+  std::vector<int> anchors;  // per part without handles, the vertex that fixes its depth
+  int guard_rounds = 0;
+  double beta = 0.0;     // as resolved
+  double epsilon = 0.0;  // as resolved, input units
+  ReliefParams params;
+  InputSummary input;
+  PartSummary parts;
+  Quality quality;
+  std::vector<StageTime> seconds;
+  double total_seconds = 0.0;
+};
+
+// Called after each stage, with its name and wall time.
+using ProgressFn = std::function<void(const std::string& stage, double seconds)>;
+
+// Runs the whole pipeline once. `handles`, when given, replaces handle selection (an artist's
+// edited sets come back this way). Throws InputError for bad input, std::runtime_error when the
+// solve fails.
+Relief make_relief(const Mesh& mesh, const ReliefParams& params,
+                   const std::optional<HandleSets>& handles = std::nullopt,
+                   const ProgressFn& progress = {});
+
+// Keeps everything that depends only on the mesh, the view and the handles — operators and the
+// factorized system — so a change of β re-solves with a new right-hand side only.
+class ReliefSolver {
+ public:
+  ReliefSolver(const Mesh& mesh, const ReliefParams& params,
+               const std::optional<HandleSets>& handles = std::nullopt,
+               const ProgressFn& progress = {});
+  ~ReliefSolver();
+  ReliefSolver(ReliefSolver&&) noexcept;
+  ReliefSolver& operator=(ReliefSolver&&) noexcept;
+
+  const Relief& relief() const;
+  // Re-solves for another β (empty = auto) without factoring the system again, unless the
+  // new depths cut a front-visible vertex and the active set must grow.
+  const Relief& resolve_beta(std::optional<double> beta);
+  int factorizations() const;  // how many times the system was factored so far
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace rilievo

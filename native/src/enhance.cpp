@@ -1,0 +1,61 @@
+#include "enhance.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rilievo {
+
+Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
+                          int smoothing_iterations) {
+  const Eigen::Index n = normals.rows();
+  Vertices smoothed = normals;
+  Vertices next(n, 3);
+  for (int pass = 0; pass < smoothing_iterations; ++pass) {
+    for (Eigen::Index v = 0; v < n; ++v) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
+        sum += smoothed.row(*w).transpose();
+      const int degree = adjacency.degree(static_cast<int>(v));
+      Eigen::Vector3d blended = smoothed.row(v).transpose();
+      if (degree > 0) blended = 0.5 * blended + 0.5 * sum / degree;
+      const double length = blended.norm();
+      next.row(v) = length > 1e-300 ? Eigen::Vector3d(blended / length) : Eigen::Vector3d(smoothed.row(v));
+    }
+    smoothed.swap(next);
+  }
+
+  Vertices enhanced = normals;
+  for (Eigen::Index v = 0; v < n; ++v) {
+    if (normals(v, 2) <= 0.0) continue;  // only normals that face the viewer carry visible detail
+    const Eigen::Vector3d base = smoothed.row(v), detail = normals.row(v);
+    const Eigen::Vector3d axis = base.cross(detail);
+    const double sine = axis.norm();
+    if (sine < 1e-12) continue;
+    const double angle = std::atan2(sine, base.dot(detail));
+    enhanced.row(v) = Eigen::AngleAxisd(beta * angle, axis / sine) * base;
+  }
+  return enhanced;
+}
+
+FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
+                                 const Vertices& enhanced, const std::vector<double>& face_sign) {
+  const Vertices current = face_normals(compressed, faces, face_sign);
+  FaceCorners depths(faces.rows(), 3);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const Eigen::Vector3d corners[3] = {compressed.row(faces(f, 0)), compressed.row(faces(f, 1)),
+                                        compressed.row(faces(f, 2))};
+    const Eigen::Vector3d centre = (corners[0] + corners[1] + corners[2]) / 3.0;
+    const Eigen::Vector3d target =
+        enhanced.row(faces(f, 0)) + enhanced.row(faces(f, 1)) + enhanced.row(faces(f, 2));
+    const Eigen::Vector3d normal = current.row(f);
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+    if (normal.squaredNorm() > 0.5 && target.norm() > 1e-12)
+      rotation = Eigen::Quaterniond::FromTwoVectors(normal, target.normalized()).toRotationMatrix();
+    for (int k = 0; k < 3; ++k) depths(f, k) = centre.z() + rotation.row(2).dot(corners[k] - centre);
+  }
+  return depths;
+}
+
+}  // namespace rilievo

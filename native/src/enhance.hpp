@@ -1,0 +1,24 @@
+#pragma once
+// Stage 6: detail enhancement [paper 3.4]. Vertex normals of the compressed mesh are smoothed
+// by Laplacian filtering (n°); where a normal faces the viewer, n° is rotated towards the
+// original n by β times their angle. Each triangle is then rotated about its centre onto the
+// normalized sum of its vertices' enhanced normals, and its corner depths become the target
+// depth differences (the target gradient g) of the solve.
+#include "operators.hpp"
+#include "topology.hpp"
+
+#include <rilievo/mesh.hpp>
+
+#include <vector>
+
+namespace rilievo {
+
+// Enhanced unit vertex normals n'.
+Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
+                          int smoothing_iterations);
+
+// Target corner depths of every face after rotating it onto its target normal.
+FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
+                                 const Vertices& enhanced, const std::vector<double>& face_sign);
+
+}  // namespace rilievo

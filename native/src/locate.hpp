@@ -1,0 +1,42 @@
+#pragma once
+// Stage 1b: initial location [paper 3.1]. Visibility by depth sampling, the reference point,
+// and the linear compression d = α·d̄.
+#include "topology.hpp"
+
+#include <rilievo/mesh.hpp>
+#include <rilievo/params.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace rilievo {
+
+struct Visibility {
+  std::vector<std::uint8_t> from_back;   // seen looking along +z: the paper's back vertices
+  std::vector<std::uint8_t> from_front;  // seen looking along −z, by the relief's viewer
+};
+
+struct Location {
+  Vertices positions;        // normalized frame; z = α·d̄, the reference point at z = 0
+  Eigen::VectorXd depth;     // d̄: translated but not compressed
+  Visibility visibility;
+  int reference_vertex = -1;
+  double reference_z = 0.0;  // the reference point's z in the normalized frame
+  int raster_resolution = 0;
+};
+
+// Pixels on the longest side: about two per mean edge, so sampling follows the tessellation.
+int visibility_resolution(double mean_edge_normalized);
+
+// Tolerance below which a face in front of a vertex does not hide it.
+double visibility_tolerance(double mean_edge_normalized);
+
+Visibility compute_visibility(const Vertices& positions, const Faces& faces,
+                              const Adjacency& adjacency, int resolution, double tolerance);
+
+// `positions` are in the normalized frame. The reference point is the front vertex (not a back
+// vertex) of least depth; when every vertex is a back vertex, the deepest vertex overall.
+Location locate(const Vertices& positions, const Faces& faces, const Adjacency& adjacency,
+                const LocateParams& params);
+
+}  // namespace rilievo

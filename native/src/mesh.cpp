@@ -1,0 +1,21 @@
+#include <rilievo/mesh.hpp>
+
+#include <string>
+
+namespace rilievo {
+
+void validate_mesh(const Mesh& mesh) {
+  if (mesh.vertices.rows() == 0) throw InputError("mesh has no vertices");
+  if (mesh.faces.rows() == 0) throw InputError("mesh has no faces");
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v)
+    if (!mesh.vertices.row(v).allFinite())
+      throw InputError("vertex " + std::to_string(v) + " has a non-finite coordinate");
+  const auto n = mesh.vertices.rows();
+  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.faces(f, k) < 0 || mesh.faces(f, k) >= n)
+        throw InputError("face " + std::to_string(f) + " names vertex " + std::to_string(mesh.faces(f, k)) +
+                         ", which does not exist");
+}
+
+}  // namespace rilievo

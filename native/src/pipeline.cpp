@@ -1,0 +1,357 @@
+// The pipeline in the paper's order: frame and initial location (3.1), back handles and
+// attaching points (3.2), handle targets (3.2), connection handles (3.3), detail enhancement
+// and the attachment solve (3.4), then the quality measures.
+#include "attach.hpp"
+#include "back_handles.hpp"
+#include "enhance.hpp"
+#include "frame.hpp"
+#include "locate.hpp"
+#include "operators.hpp"
+#include "parts.hpp"
+#include "quality.hpp"
+#include "solver.hpp"
+#include "targets.hpp"
+#include "topology.hpp"
+
+#include <rilievo/relief.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+namespace rilievo {
+
+namespace {
+
+// Depth below which a front-visible vertex counts as pulled behind the plane and gets pinned.
+constexpr double guard_depth = -1e-6;
+
+std::vector<int> sorted_unique(std::vector<int> indices) {
+  std::sort(indices.begin(), indices.end());
+  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
+  return indices;
+}
+
+// An artist's sets, cleaned: in range, each vertex in one set only (attaching before back
+// before connection, the order in which a vertex's target is most specific).
+HandleSets clean_handles(const HandleSets& given, int vertex_count) {
+  const auto check = [&](const std::vector<int>& set, const char* name) {
+    for (const int v : set)
+      if (v < 0 || v >= vertex_count)
+        throw InputError(std::string("handle ") + std::to_string(v) + " in '" + name +
+                         "' does not exist (the mesh has " + std::to_string(vertex_count) + " vertices)");
+  };
+  check(given.attaching, "attaching");
+  check(given.back, "back");
+  check(given.connection, "connection");
+  HandleSets clean;
+  clean.attaching = sorted_unique(given.attaching);
+  std::set<int> taken(clean.attaching.begin(), clean.attaching.end());
+  for (const int v : sorted_unique(given.back))
+    if (taken.insert(v).second) clean.back.push_back(v);
+  for (const int v : sorted_unique(given.connection))
+    if (taken.insert(v).second) clean.connection.push_back(v);
+  return clean;
+}
+
+}  // namespace
+
+struct ReliefSolver::State {
+  Mesh mesh;
+  ReliefParams params;
+  ProgressFn progress;
+
+  Adjacency adjacency;
+  PartLabels parts;
+  ReliefFrame frame;
+  Vertices normalized;     // rotated, normalized input: the operators' geometry
+  Vertices reference;      // normalized input translated so the reference point is at z = 0
+  std::vector<double> face_sign;
+  Location location;
+  double mean_edge = 0.0;  // normalized units
+  double epsilon = 0.0;    // normalized units
+
+  HandleSets handles;
+  std::vector<int> anchors;
+  std::vector<int> constrained;      // handles in use and anchors, ascending
+  Eigen::VectorXd constrained_target;  // their target depths, same order
+  std::vector<int> guards;
+
+  SparseMatrix stiffness;
+  Eigen::VectorXd mass;
+  SparseMatrix system;
+  Eigen::VectorXd divergence;
+  std::optional<ConstrainedSystem> solver;
+  int factorizations = 0;
+
+  Relief relief;
+  std::chrono::steady_clock::time_point started;
+
+  template <typename Work>
+  void stage(const std::string& name, Work&& work) {
+    const auto begin = std::chrono::steady_clock::now();
+    work();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    relief.seconds.push_back({name, seconds});
+    if (progress) progress(name, seconds);
+  }
+
+  void run(const std::optional<HandleSets>& given);
+  void prepare();
+  void select_handles(const std::optional<HandleSets>& given);
+  void set_targets();
+  void enhance();
+  void solve();
+  void measure();
+  void finish();
+
+  bool solves() const { return params.method != Method::Compress; }
+  Eigen::VectorXd relief_depth;  // normalized
+};
+
+void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
+  started = std::chrono::steady_clock::now();
+  validate_mesh(mesh);
+  validate_params(params);
+  stage("frame", [&] { prepare(); });
+  stage("locate", [&] {
+    location = locate(normalized, mesh.faces, adjacency, params.locate);
+    for (size_t v = 0; v < parts.part.size(); ++v)
+      if (parts.part[v] < 0) location.visibility.from_back[v] = location.visibility.from_front[v] = 0;
+  });
+  reference = normalized;
+  reference.col(2) = location.depth;
+  if (solves()) {
+    select_handles(given);
+    set_targets();
+    stage("enhance", [&] { enhance(); });
+    stage("solve", [&] { solve(); });
+  } else {
+    relief_depth = location.positions.col(2).cwiseMax(0.0);
+  }
+  stage("quality", [&] { measure(); });
+  finish();
+}
+
+void ReliefSolver::State::prepare() {
+  const int n = static_cast<int>(mesh.vertices.rows());
+  frame = make_frame(mesh.vertices, params.frame);
+  normalized = to_normalized(frame, mesh.vertices);
+  adjacency = vertex_adjacency(n, mesh.faces);
+  parts = label_parts(adjacency);
+  face_sign = outward_face_signs(normalized, mesh.faces, parts.part, parts.count);
+  mean_edge = mean_edge_length(normalized, mesh.faces);
+  epsilon = params.connect.epsilon ? *params.connect.epsilon * frame.scale : mean_edge;
+}
+
+void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
+  const Vertices& compressed = location.positions;
+  if (given) {
+    stage("handles", [&] { handles = clean_handles(*given, static_cast<int>(compressed.rows())); });
+    return;
+  }
+  std::vector<int> back_handles;
+  stage("back_handles", [&] {
+    const Vertices normals = vertex_normals(compressed, mesh.faces, face_sign);
+    const Eigen::VectorXd curvature = mean_curvature(
+        compressed, cotangent_stiffness(compressed, mesh.faces), lumped_mass(compressed, mesh.faces), normals);
+    back_handles = cluster_in_voxels(
+        compressed,
+        back_handle_candidates(compressed, normals, curvature, location.visibility.from_back, params.back_handles),
+        params.back_handles.grid);
+  });
+  stage("attach", [&] { handles = select_attaching(compressed, back_handles, params.attach); });
+  stage("connect", [&] {
+    if (!params.connect.enabled || parts.count < 2) return;
+    std::set<int> taken(handles.back.begin(), handles.back.end());
+    taken.insert(handles.attaching.begin(), handles.attaching.end());
+    for (const int v : connection_handles(normalized, parts, epsilon))
+      if (!taken.count(v)) handles.connection.push_back(v);
+  });
+}
+
+void ReliefSolver::State::set_targets() {
+  stage("targets", [&] {
+    const Vertices& compressed = location.positions;
+    const Eigen::VectorXd back_movement = harmonic_movements(compressed, handles.back, handles.attaching);
+
+    // Every back handle's movement, attaching points included: the sources for interpolation.
+    std::vector<int> sources(handles.attaching);
+    sources.insert(sources.end(), handles.back.begin(), handles.back.end());
+    Eigen::VectorXd source_movement(static_cast<Eigen::Index>(sources.size()));
+    for (size_t k = 0; k < handles.attaching.size(); ++k) source_movement[k] = -compressed(handles.attaching[k], 2);
+    source_movement.tail(static_cast<Eigen::Index>(handles.back.size())) = back_movement;
+
+    std::vector<std::pair<int, double>> targets;
+    for (const int v : handles.attaching) targets.emplace_back(v, 0.0);
+    if (params.method != Method::AttachOnly) {
+      for (size_t k = 0; k < handles.back.size(); ++k)
+        targets.emplace_back(handles.back[k], compressed(handles.back[k], 2) + back_movement[k]);
+      const Eigen::VectorXd connection_movement =
+          interpolate_movements(compressed, handles.connection, sources, source_movement);
+      for (size_t k = 0; k < handles.connection.size(); ++k)
+        targets.emplace_back(handles.connection[k], compressed(handles.connection[k], 2) + connection_movement[k]);
+    }
+
+    std::vector<bool> is_constrained(compressed.rows(), false);
+    for (const auto& [v, depth] : targets) is_constrained[v] = true;
+    anchors = fallback_anchors(compressed, parts, is_constrained);
+    const Eigen::VectorXd anchor_movement = interpolate_movements(compressed, anchors, sources, source_movement);
+    for (size_t k = 0; k < anchors.size(); ++k)
+      targets.emplace_back(anchors[k], compressed(anchors[k], 2) + anchor_movement[k]);
+    // Vertices on no face take no part in the surface: they stay where the location put them.
+    for (size_t v = 0; v < parts.part.size(); ++v)
+      if (parts.part[v] < 0 && !is_constrained[v]) targets.emplace_back(static_cast<int>(v), compressed(v, 2));
+    // Nothing the viewer sees may be sent behind the plane, not even by a handle's target.
+    for (auto& [v, depth] : targets)
+      if (location.visibility.from_front[v]) depth = std::max(depth, 0.0);
+
+    std::sort(targets.begin(), targets.end());
+    constrained.clear();
+    constrained_target.resize(static_cast<Eigen::Index>(targets.size()));
+    for (size_t k = 0; k < targets.size(); ++k) {
+      constrained.push_back(targets[k].first);
+      constrained_target[static_cast<Eigen::Index>(k)] = targets[k].second;
+    }
+
+    std::vector<bool> attached(parts.count, false), connected(parts.count, false);
+    const auto mark = [&](std::vector<bool>& flags, const std::vector<int>& vertices) {
+      for (const int v : vertices)
+        if (parts.part[v] >= 0) flags[parts.part[v]] = true;
+    };
+    mark(attached, handles.attaching);
+    if (params.method != Method::AttachOnly) {
+      mark(attached, handles.back);
+      mark(connected, handles.connection);
+    }
+    relief.parts = {parts.count, 0, 0, static_cast<int>(anchors.size())};
+    for (int p = 0; p < parts.count; ++p) {
+      if (attached[p]) ++relief.parts.attached;
+      else if (connected[p]) ++relief.parts.connected;
+    }
+  });
+}
+
+void ReliefSolver::State::enhance() {
+  const double beta = resolved_beta(params.enhance, params.locate.alpha);
+  relief.beta = beta;
+  const Vertices& compressed = location.positions;
+  const Vertices enhanced = enhanced_normals(vertex_normals(compressed, mesh.faces, face_sign), adjacency, beta,
+                                             params.enhance.smoothing_iterations);
+  divergence = corner_divergence(normalized, mesh.faces,
+                                 target_corner_depths(compressed, mesh.faces, enhanced, face_sign));
+}
+
+void ReliefSolver::State::solve() {
+  if (system.size() == 0) {
+    stiffness = cotangent_stiffness(normalized, mesh.faces);
+    mass = lumped_mass(normalized, mesh.faces);
+    system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass);
+  }
+  const Eigen::VectorXd rhs =
+      params.method == Method::Laplacian ? divergence : Eigen::VectorXd(stiffness * (divergence.cwiseQuotient(mass)));
+
+  // Active set: front-visible vertices that the solve pulls behind the plane are pinned onto
+  // it, and the system is solved again, until none is left or the rounds run out.
+  relief.guard_rounds = 0;
+  for (;;) {
+    std::vector<std::pair<int, double>> order;
+    for (size_t k = 0; k < constrained.size(); ++k) order.emplace_back(constrained[k], constrained_target[k]);
+    for (const int v : guards) order.emplace_back(v, 0.0);
+    std::sort(order.begin(), order.end());
+    std::vector<int> fixed_sorted;
+    Eigen::VectorXd fixed_values(static_cast<Eigen::Index>(order.size()));
+    for (size_t k = 0; k < order.size(); ++k) {
+      fixed_sorted.push_back(order[k].first);
+      fixed_values[static_cast<Eigen::Index>(k)] = order[k].second;
+    }
+    if (!solver || solver->fixed() != fixed_sorted) {
+      solver.emplace(system, fixed_sorted);
+      ++factorizations;
+    }
+    relief_depth = solver->solve(rhs, fixed_values);
+    if (!relief_depth.allFinite())
+      throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
+
+    std::vector<int> cut;
+    for (Eigen::Index v = 0; v < relief_depth.size(); ++v)
+      if (location.visibility.from_front[v] && relief_depth[v] < guard_depth &&
+          !std::binary_search(fixed_sorted.begin(), fixed_sorted.end(), static_cast<int>(v)))
+        cut.push_back(static_cast<int>(v));
+    if (cut.empty() || relief.guard_rounds >= params.solve.max_guard_rounds) break;
+    guards = sorted_unique([&] { auto all = guards; all.insert(all.end(), cut.begin(), cut.end()); return all; }());
+    ++relief.guard_rounds;
+  }
+}
+
+void ReliefSolver::State::measure() {
+  Vertices relief_normalized = normalized;
+  relief_normalized.col(2) = relief_depth;
+  const QualityInputs inputs{reference, relief_normalized, mesh.faces, adjacency, location.visibility.from_front,
+                             face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
+  relief.quality = measure_quality(inputs);
+  if (solver) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, solver->fixed());
+}
+
+void ReliefSolver::State::finish() {
+  Vertices relief_normalized = normalized;
+  relief_normalized.col(2) = relief_depth;
+  relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
+  relief.depth = relief_depth / frame.scale;
+  relief.handles = handles;
+  relief.anchors = anchors;
+  relief.guards = guards;
+  relief.params = params;
+  relief.epsilon = epsilon / frame.scale;
+  if (!solves()) relief.beta = resolved_beta(params.enhance, params.locate.alpha);
+  relief.input.vertices = static_cast<int>(mesh.vertices.rows());
+  relief.input.faces = static_cast<int>(mesh.faces.rows());
+  relief.input.parts = parts.count;
+  relief.input.depth_extent = (normalized.col(2).maxCoeff() - normalized.col(2).minCoeff()) / frame.scale;
+  if (relief.parts.total == 0) relief.parts.total = parts.count;
+  relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+}
+
+ReliefSolver::ReliefSolver(const Mesh& mesh, const ReliefParams& params, const std::optional<HandleSets>& handles,
+                           const ProgressFn& progress)
+    : state_(std::make_unique<State>()) {
+  state_->mesh = mesh;
+  state_->params = params;
+  state_->progress = progress;
+  state_->run(handles);
+}
+
+ReliefSolver::~ReliefSolver() = default;
+ReliefSolver::ReliefSolver(ReliefSolver&&) noexcept = default;
+ReliefSolver& ReliefSolver::operator=(ReliefSolver&&) noexcept = default;
+
+const Relief& ReliefSolver::relief() const { return state_->relief; }
+int ReliefSolver::factorizations() const { return state_->factorizations; }
+
+const Relief& ReliefSolver::resolve_beta(std::optional<double> beta) {
+  State& s = *state_;
+  EnhanceParams enhance = s.params.enhance;
+  enhance.beta = beta;
+  ReliefParams changed = s.params;
+  changed.enhance = enhance;
+  validate_params(changed);
+  s.params = changed;
+  s.started = std::chrono::steady_clock::now();
+  s.relief.seconds.clear();
+  if (s.solves()) {
+    s.stage("enhance", [&] { s.enhance(); });
+    s.stage("solve", [&] { s.solve(); });
+  }
+  s.stage("quality", [&] { s.measure(); });
+  s.finish();
+  return s.relief;
+}
+
+Relief make_relief(const Mesh& mesh, const ReliefParams& params, const std::optional<HandleSets>& handles,
+                   const ProgressFn& progress) {
+  return ReliefSolver(mesh, params, handles, progress).relief();
+}
+
+}  // namespace rilievo

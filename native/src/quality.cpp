@@ -1,0 +1,87 @@
+#include "quality.hpp"
+
+#include "locate.hpp"
+#include "raster.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rilievo {
+
+std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& faces,
+                                        const Vertices& vertex_normals, const RasterGrid& grid) {
+  const DepthBuffer buffer = rasterize(positions, faces, grid, Facing::Front);
+  std::vector<Eigen::Vector3f> pixels(buffer.face.size(), Eigen::Vector3f::Constant(-1.0f));
+  for (int j = 0; j < grid.height; ++j) {
+    for (int i = 0; i < grid.width; ++i) {
+      const size_t pixel = static_cast<size_t>(j) * grid.width + i;
+      const int f = buffer.face[pixel];
+      if (f < 0) continue;
+      const Eigen::Vector3d w = barycentric_xy(positions, faces, f, grid.x0 + (i + 0.5) * grid.pixel,
+                                               grid.y0 + (j + 0.5) * grid.pixel);
+      Eigen::Vector3d n = w[0] * vertex_normals.row(faces(f, 0)) + w[1] * vertex_normals.row(faces(f, 1)) +
+                          w[2] * vertex_normals.row(faces(f, 2));
+      if (n.norm() > 1e-12) n.normalize();
+      pixels[pixel] = (0.5 * (n + Eigen::Vector3d::Ones())).cast<float>();
+    }
+  }
+  return pixels;
+}
+
+Quality measure_quality(const QualityInputs& in) {
+  Quality quality;
+  const Vertices reference_normals = vertex_normals(in.reference, in.faces, in.face_sign);
+  const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
+  const Visibility relief_visibility = compute_visibility(in.relief, in.faces, in.adjacency,
+                                                          in.visibility_resolution, in.visibility_tolerance);
+  const Eigen::Vector3d lo = in.reference.colwise().minCoeff(), hi = in.reference.colwise().maxCoeff();
+  const double cut_depth = -1e-3 * (hi - lo).norm();
+
+  double angle_sum = 0.0;
+  int visible = 0, kept = 0, cut = 0;
+  for (Eigen::Index v = 0; v < in.reference.rows(); ++v) {
+    if (!in.front_visible[v]) continue;
+    ++visible;
+    const double cosine = std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0);
+    angle_sum += std::acos(cosine);
+    kept += relief_visibility.from_front[v];
+    cut += in.relief(v, 2) < cut_depth;
+  }
+  if (visible > 0) {
+    quality.mna_deg = angle_sum / visible * 180.0 / M_PI;
+    quality.front_visible_kept = static_cast<double>(kept) / visible;
+    quality.front_cut = static_cast<double>(cut) / visible;
+  }
+
+  const RasterGrid grid = make_grid(in.reference, 512);
+  const auto reference_map = normal_map(in.reference, in.faces, reference_normals, grid);
+  const auto relief_map = normal_map(in.relief, in.faces, relief_normals, grid);
+  double squared = 0.0;
+  long covered = 0;
+  for (size_t p = 0; p < reference_map.size(); ++p) {
+    if (reference_map[p].x() < 0.0f) continue;
+    const Eigen::Vector3f relief_pixel = relief_map[p].x() < 0.0f ? Eigen::Vector3f::Zero() : relief_map[p];
+    squared += (reference_map[p] - relief_pixel).cast<double>().squaredNorm() / 3.0;
+    ++covered;
+  }
+  constexpr double psnr_cap = 100.0;  // identical maps: a finite number JSON can carry
+  const double mse = covered > 0 ? squared / covered : 0.0;
+  quality.normal_psnr_db = mse > 0.0 ? std::min(psnr_cap, 10.0 * std::log10(1.0 / mse)) : psnr_cap;
+
+  const double extent = hi.z() - lo.z();
+  quality.depth_ratio = extent > 0.0 ? in.relief.col(2).maxCoeff() / extent : 0.0;
+  return quality;
+}
+
+double cusp_share(const SparseMatrix& stiffness, const Eigen::VectorXd& divergence, const Eigen::VectorXd& depth,
+                  const std::vector<int>& fixed) {
+  // Mass-weighted, |M⁻¹·r| is |r| itself.
+  const Eigen::VectorXd residual = (stiffness * depth - divergence).cwiseAbs();
+  const double total = residual.sum();
+  if (!(total > 0.0)) return 0.0;
+  double on_fixed = 0.0;
+  for (const int v : fixed) on_fixed += residual[v];
+  return on_fixed / total;
+}
+
+}  // namespace rilievo

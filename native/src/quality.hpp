@@ -1,0 +1,37 @@
+#pragma once
+// The quality measures of the method notes, in the normalized relief frame.
+#include "operators.hpp"
+#include "topology.hpp"
+
+#include <rilievo/relief.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace rilievo {
+
+struct QualityInputs {
+  const Vertices& reference;  // input after rotation and translation, before compression
+  const Vertices& relief;
+  const Faces& faces;
+  const Adjacency& adjacency;
+  const std::vector<std::uint8_t>& front_visible;  // of the reference
+  const std::vector<double>& face_sign;
+  int visibility_resolution;
+  double visibility_tolerance;
+};
+
+// All measures but cusp_share.
+Quality measure_quality(const QualityInputs& inputs);
+
+// Front-view normal map, normals mapped to [0, 1]; pixels no face covers stay at −1.
+std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& faces,
+                                        const Vertices& vertex_normals, const struct RasterGrid& grid);
+
+// Share of the mass-weighted Laplacian residual |K·d − div g| that sits on the fixed
+// vertices. A first-order solve leaves all of it there (a cusp at every handle); the
+// bi-Laplacian spreads it over the surface.
+double cusp_share(const SparseMatrix& stiffness, const Eigen::VectorXd& divergence, const Eigen::VectorXd& depth,
+                  const std::vector<int>& fixed);
+
+}  // namespace rilievo

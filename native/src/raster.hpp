@@ -1,0 +1,50 @@
+#pragma once
+// One orthographic depth rasterizer, shared by visibility (stage 1) and the quality measures.
+#include "topology.hpp"
+
+#include <rilievo/mesh.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace rilievo {
+
+// Pixels over the x–y bounding box; pixel centres sample the triangles.
+struct RasterGrid {
+  double x0 = 0.0, y0 = 0.0, pixel = 1.0;
+  int width = 1, height = 1;
+
+  int column(double x) const;
+  int row(double y) const;
+};
+
+// `longest_side` pixels along the longer of the bounding box's x and y sides.
+RasterGrid make_grid(const Vertices& positions, int longest_side);
+
+enum class Facing {
+  Front,  // viewer at +z looking along −z: keep the largest z
+  Back,   // viewer at −z looking along +z: keep the smallest z
+};
+
+struct DepthBuffer {
+  RasterGrid grid;
+  Facing facing = Facing::Front;
+  std::vector<double> depth;
+  std::vector<int> face;  // nearest face per pixel, −1 where nothing covers it
+};
+
+DepthBuffer rasterize(const Vertices& positions, const Faces& faces, const RasterGrid& grid,
+                      Facing facing);
+
+// A vertex is visible unless the face nearest the viewer at its pixel lies farther than
+// `tolerance` in front of it. Faces touching the vertex's 1-ring never hide it, so a vertex
+// is not hidden by its own surface however the mesh is tessellated.
+std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Faces& faces,
+                                           const Adjacency& adjacency, const DepthBuffer& buffer,
+                                           double tolerance);
+
+// Barycentric coordinates of (x, y) in face `f`'s x–y projection (may lie outside [0, 1]).
+Eigen::Vector3d barycentric_xy(const Vertices& positions, const Faces& faces, int f, double x,
+                               double y);
+
+}  // namespace rilievo

@@ -1,0 +1,132 @@
+#include <rilievo/shapes.hpp>
+
+#include <cmath>
+#include <map>
+#include <utility>
+
+namespace rilievo::shapes {
+
+Mesh icosphere(int subdivisions) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> points = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : points) p.normalize();
+  std::vector<Eigen::Vector3i> triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                            {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                            {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                            {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int level = 0; level < subdivisions; ++level) {
+    std::map<std::pair<int, int>, int> midpoint;
+    const auto middle = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto found = midpoint.find(key);
+      if (found != midpoint.end()) return found->second;
+      points.push_back((points[a] + points[b]).normalized());
+      return midpoint[key] = static_cast<int>(points.size()) - 1;
+    };
+    std::vector<Eigen::Vector3i> finer;
+    finer.reserve(triangles.size() * 4);
+    for (const auto& tri : triangles) {
+      const int ab = middle(tri[0], tri[1]), bc = middle(tri[1], tri[2]), ca = middle(tri[2], tri[0]);
+      finer.push_back({tri[0], ab, ca});
+      finer.push_back({tri[1], bc, ab});
+      finer.push_back({tri[2], ca, bc});
+      finer.push_back({ab, bc, ca});
+    }
+    triangles.swap(finer);
+  }
+  Mesh mesh;
+  mesh.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t v = 0; v < points.size(); ++v) mesh.vertices.row(static_cast<Eigen::Index>(v)) = points[v];
+  mesh.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
+  for (size_t f = 0; f < triangles.size(); ++f) mesh.faces.row(static_cast<Eigen::Index>(f)) = triangles[f];
+  return mesh;
+}
+
+Mesh height_field(int cells, const std::function<double(double, double)>& height) {
+  Mesh mesh;
+  const int side = cells + 1;
+  mesh.vertices.resize(side * side, 3);
+  for (int j = 0; j < side; ++j)
+    for (int i = 0; i < side; ++i) {
+      const double x = -1.0 + 2.0 * i / cells, y = -1.0 + 2.0 * j / cells;
+      mesh.vertices.row(j * side + i) << x, y, height(x, y);
+    }
+  mesh.faces.resize(2 * cells * cells, 3);
+  int f = 0;
+  for (int j = 0; j < cells; ++j)
+    for (int i = 0; i < cells; ++i) {
+      const int a = j * side + i, b = a + 1, c = a + side, d = c + 1;
+      mesh.faces.row(f++) << a, b, d;
+      mesh.faces.row(f++) << a, d, c;
+    }
+  return mesh;
+}
+
+Mesh blob(int subdivisions) {
+  Mesh mesh = icosphere(subdivisions);
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
+    const Eigen::Vector3d p = mesh.vertices.row(v);
+    const double radius = 1.0 + 0.18 * std::sin(2.0 * p.x() + 1.0) * std::cos(3.0 * p.y()) +
+                          0.05 * std::sin(9.0 * p.x()) * std::sin(8.0 * p.y()) * std::cos(7.0 * p.z()) +
+                          0.015 * std::sin(31.0 * p.x() + 17.0 * p.y() + 11.0 * p.z());
+    mesh.vertices.row(v) = radius * p;
+  }
+  return mesh;
+}
+
+Mesh ellipsoid(int subdivisions, const Eigen::Vector3d& radii, const Eigen::Vector3d& centre) {
+  Mesh mesh = icosphere(subdivisions);
+  mesh.vertices = (mesh.vertices * radii.asDiagonal()).rowwise() + centre.transpose();
+  return mesh;
+}
+
+Mesh merge(const std::vector<Mesh>& parts) {
+  Eigen::Index vertices = 0, faces = 0;
+  for (const Mesh& part : parts) {
+    vertices += part.vertices.rows();
+    faces += part.faces.rows();
+  }
+  Mesh mesh;
+  mesh.vertices.resize(vertices, 3);
+  mesh.faces.resize(faces, 3);
+  Eigen::Index v = 0, f = 0;
+  for (const Mesh& part : parts) {
+    mesh.vertices.middleRows(v, part.vertices.rows()) = part.vertices;
+    mesh.faces.middleRows(f, part.faces.rows()) = part.faces.array() + static_cast<int>(v);
+    v += part.vertices.rows();
+    f += part.faces.rows();
+  }
+  return mesh;
+}
+
+Mesh figure(int subdivisions) {
+  const int k = subdivisions;
+  return merge({
+      ellipsoid(k, {0.45, 0.7, 0.3}, {0.0, 0.0, 0.0}),       // body
+      ellipsoid(k, {0.3, 0.32, 0.28}, {0.0, 0.98, 0.02}),    // head, resting on the body
+      ellipsoid(k, {0.12, 0.55, 0.12}, {-0.55, 0.05, 0.1}),  // arms, against the body's sides
+      ellipsoid(k, {0.12, 0.55, 0.12}, {0.55, 0.05, 0.1}),
+      ellipsoid(k, {0.15, 0.6, 0.15}, {-0.22, -1.2, 0.0}),   // legs, under the body
+      ellipsoid(k, {0.15, 0.6, 0.15}, {0.22, -1.2, 0.0}),
+      ellipsoid(k, {0.06, 0.06, 0.05}, {-0.1, 1.05, 0.28}),  // eyes, set into the head
+      ellipsoid(k, {0.06, 0.06, 0.05}, {0.1, 1.05, 0.28}),
+  });
+}
+
+Mesh skeleton(int subdivisions) {
+  std::vector<Mesh> bones;
+  const int k = subdivisions;
+  for (int i = 0; i < 8; ++i)  // spine: vertebrae stacked along x, touching
+    bones.push_back(ellipsoid(k, {0.13, 0.1, 0.1}, {-0.9 + 0.25 * i, 0.5, 0.0}));
+  for (int i = 0; i < 6; ++i)  // ribs hanging from the spine
+    bones.push_back(ellipsoid(k, {0.04, 0.3, 0.06}, {-0.6 + 0.22 * i, 0.12, 0.05 * std::sin(i)}));
+  for (const double x : {-0.8, -0.55, 0.55, 0.8}) {  // legs: two bones each, end to end
+    bones.push_back(ellipsoid(k, {0.05, 0.28, 0.05}, {x, 0.15, -0.12}));
+    bones.push_back(ellipsoid(k, {0.045, 0.28, 0.045}, {x, -0.38, -0.12}));
+  }
+  bones.push_back(ellipsoid(k, {0.22, 0.14, 0.12}, {1.22, 0.62, 0.0}));  // skull at the spine's end
+  return merge(bones);
+}
+
+}  // namespace rilievo::shapes
