@@ -1,6 +1,11 @@
 cmake_minimum_required(VERSION 3.22)
 project(rilievo VERSION 0.1.0 LANGUAGES CXX)
 
+# CGAL looks for Boost; newer CMake has dropped FindBoost in favour of Boost's own package.
+if(POLICY CMP0167)
+  cmake_policy(SET CMP0167 NEW)
+endif()
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -25,6 +30,7 @@ rilievo_require(OpenMesh libopenmesh-dev)
 rilievo_require(CGAL libcgal-dev)
 rilievo_require(nlohmann_json nlohmann-json3-dev 3)
 rilievo_require(CLI11 libcli11-dev)
+rilievo_require(PNG libpng-dev)
 
 # SuiteSparse 5 ships no CMake package: look for CHOLMOD's header and library directly.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)

@@ -13,6 +13,8 @@ add_library(rilievo_core STATIC
   src/operators.cpp
   src/parts.cpp
   src/pipeline.cpp
+  src/png_image.cpp
+  src/preview.cpp
   src/quality.cpp
   src/raster.cpp
   src/report.cpp
@@ -27,7 +29,7 @@ target_include_directories(rilievo_core
   PRIVATE src)
 target_link_libraries(rilievo_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore CGAL::CGAL rilievo_cholmod)
+  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG rilievo_cholmod)
 target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(rilievo_core PRIVATE -Wall -Wextra)

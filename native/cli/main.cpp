@@ -1,6 +1,7 @@
 // rilievo: turns a mesh file into a high relief. Parses, runs the pipeline, writes the result
 // and its report. Exit codes: 0 done, 2 bad input or arguments, 1 the computation failed.
 #include <rilievo/mesh_io.hpp>
+#include <rilievo/preview.hpp>
 #include <rilievo/relief.hpp>
 #include <rilievo/report.hpp>
 
@@ -31,7 +32,7 @@ int fail(int code, const std::string& message) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Rilievo: turn a 3D model into a high relief (Laplacian-based deformation)."};
-  std::string input, output, handles_path, report_path, beta_text = "auto", method_text = "paper",
+  std::string input, output, handles_path, report_path, preview_prefix, beta_text = "auto", method_text = "paper",
                                                            frame_text = "relief";
   std::vector<double> view{0.0, 0.0, -1.0}, up;
   rilievo::ReliefParams params;
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   app.add_option("--handles", handles_path, "JSON with handle sets (a report or its 'handles') to use as given");
   app.add_option("--report", report_path, "write the JSON report here");
   app.add_option("--frame", frame_text, "output frame: relief (plane z = 0) or input")->default_str("relief");
+  app.add_option("--preview", preview_prefix, "write PREFIX_front.png, PREFIX_side.png and PREFIX_angle.png");
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
 
   try {
@@ -114,6 +116,9 @@ int main(int argc, char** argv) {
         throw;
       }
     }
+    if (!preview_prefix.empty())
+      for (const std::string& picture : rilievo::write_previews(preview_prefix, mesh, relief))
+        if (!quiet) std::fprintf(stderr, "rilievo: preview       %s\n", picture.c_str());
     if (!quiet)
       std::fprintf(stderr, "rilievo: %-13s %8.3f s  (%d back handles, %d attaching, %d connection)\n", "total",
                    relief.total_seconds, static_cast<int>(relief.handles.back.size()),

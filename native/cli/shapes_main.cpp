@@ -10,9 +10,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Write a generated mesh for Rilievo's samples, tests and benchmarks."};
   std::string shape, output;
   int subdivisions = 4;
-  app.add_option("SHAPE", shape, "sphere, blob, figure or skeleton")
+  app.add_option("SHAPE", shape, "sphere, blob, figure, skeleton or ring")
       ->required()
-      ->check(CLI::IsMember({"sphere", "blob", "figure", "skeleton"}));
+      ->check(CLI::IsMember({"sphere", "blob", "figure", "skeleton", "ring"}));
   app.add_option("OUTPUT", output, "mesh file (.obj, .ply, .off, .stl)")->required();
   app.add_option("--subdivisions", subdivisions, "icosphere subdivisions (vertices grow 4x a step)")
       ->default_val(4)
@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
     const rilievo::Mesh mesh = shape == "sphere" ? icosphere(subdivisions)
                                : shape == "blob" ? blob(subdivisions)
                                : shape == "figure" ? figure(subdivisions)
+                               : shape == "ring"   ? ring(8 << subdivisions, 1.0, 0.35, 0.12)
                                                    : skeleton(subdivisions);
     rilievo::write_mesh_atomic(output, mesh);
     std::cerr << "rilievo_shapes: " << shape << ": " << mesh.vertices.rows() << " vertices, " << mesh.faces.rows()

@@ -100,7 +100,11 @@ Mesh read_mesh(const std::string& path) {
   try {
     validate_mesh(mesh);
   } catch (const InputError& error) {
-    throw InputError("'" + path + "': " + error.what());
+    // OpenMesh's text readers skip a vertex line they cannot parse (nan, inf, garbage), so the
+    // faces after it name vertices that are not there.
+    const bool unparsed = std::string(error.what()).find("does not exist") != std::string::npos;
+    throw InputError("'" + path + "': " + error.what() +
+                     (unparsed ? " (a vertex line could not be read: non-finite or malformed coordinates?)" : ""));
   }
   return mesh;
 }

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <list>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -83,7 +84,8 @@ struct ReliefSolver::State {
   Eigen::VectorXd mass;
   SparseMatrix system;
   Eigen::VectorXd divergence;
-  std::optional<ConstrainedSystem> solver;
+  std::list<ConstrainedSystem> solvers;  // factorizations kept for re-solves
+  std::vector<int> fixed;                 // what the last solve held fixed, ascending
   int factorizations = 0;
 
   Relief relief;
@@ -104,6 +106,7 @@ struct ReliefSolver::State {
   void set_targets();
   void enhance();
   void solve();
+  const ConstrainedSystem& system_fixing(const std::vector<int>& fixed);
   void measure();
   void finish();
 
@@ -244,6 +247,20 @@ void ReliefSolver::State::enhance() {
                                  target_corner_depths(compressed, mesh.faces, enhanced, face_sign));
 }
 
+const ConstrainedSystem& ReliefSolver::State::system_fixing(const std::vector<int>& fixed_set) {
+  // Kept: the system without guards (every solve starts there, at the front) and the two
+  // guarded ones used last, so a re-solve whose active set comes out as before factors nothing.
+  for (auto kept = solvers.begin(); kept != solvers.end(); ++kept) {
+    if (kept->fixed() != fixed_set) continue;
+    if (kept != solvers.begin()) solvers.splice(solvers.end(), solvers, kept);
+    return *kept;
+  }
+  if (solvers.size() == 3) solvers.erase(std::next(solvers.begin()));
+  solvers.emplace_back(system, fixed_set);
+  ++factorizations;
+  return solvers.back();
+}
+
 void ReliefSolver::State::solve() {
   if (system.size() == 0) {
     stiffness = cotangent_stiffness(normalized, mesh.faces);
@@ -254,34 +271,33 @@ void ReliefSolver::State::solve() {
       params.method == Method::Laplacian ? divergence : Eigen::VectorXd(stiffness * (divergence.cwiseQuotient(mass)));
 
   // Active set: front-visible vertices that the solve pulls behind the plane are pinned onto
-  // it, and the system is solved again, until none is left or the rounds run out.
+  // it, and the system is solved again, until none is left or the rounds run out. Every solve
+  // starts from no guards, so a re-solve ends where a fresh one would.
+  guards.clear();
   relief.guard_rounds = 0;
   for (;;) {
     std::vector<std::pair<int, double>> order;
     for (size_t k = 0; k < constrained.size(); ++k) order.emplace_back(constrained[k], constrained_target[k]);
     for (const int v : guards) order.emplace_back(v, 0.0);
     std::sort(order.begin(), order.end());
-    std::vector<int> fixed_sorted;
+    fixed.clear();
     Eigen::VectorXd fixed_values(static_cast<Eigen::Index>(order.size()));
     for (size_t k = 0; k < order.size(); ++k) {
-      fixed_sorted.push_back(order[k].first);
+      fixed.push_back(order[k].first);
       fixed_values[static_cast<Eigen::Index>(k)] = order[k].second;
     }
-    if (!solver || solver->fixed() != fixed_sorted) {
-      solver.emplace(system, fixed_sorted);
-      ++factorizations;
-    }
-    relief_depth = solver->solve(rhs, fixed_values);
+    relief_depth = system_fixing(fixed).solve(rhs, fixed_values);
     if (!relief_depth.allFinite())
       throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
 
     std::vector<int> cut;
     for (Eigen::Index v = 0; v < relief_depth.size(); ++v)
       if (location.visibility.from_front[v] && relief_depth[v] < guard_depth &&
-          !std::binary_search(fixed_sorted.begin(), fixed_sorted.end(), static_cast<int>(v)))
+          !std::binary_search(fixed.begin(), fixed.end(), static_cast<int>(v)))
         cut.push_back(static_cast<int>(v));
     if (cut.empty() || relief.guard_rounds >= params.solve.max_guard_rounds) break;
-    guards = sorted_unique([&] { auto all = guards; all.insert(all.end(), cut.begin(), cut.end()); return all; }());
+    guards.insert(guards.end(), cut.begin(), cut.end());
+    guards = sorted_unique(guards);
     ++relief.guard_rounds;
   }
 }
@@ -292,7 +308,7 @@ void ReliefSolver::State::measure() {
   const QualityInputs inputs{reference, relief_normalized, mesh.faces, adjacency, location.visibility.from_front,
                              face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
   relief.quality = measure_quality(inputs);
-  if (solver) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, solver->fixed());
+  if (solves()) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, fixed);
 }
 
 void ReliefSolver::State::finish() {
@@ -300,6 +316,7 @@ void ReliefSolver::State::finish() {
   relief_normalized.col(2) = relief_depth;
   relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
   relief.depth = relief_depth / frame.scale;
+  relief.reference = reference / frame.scale;
   relief.handles = handles;
   relief.anchors = anchors;
   relief.guards = guards;

@@ -1,5 +1,8 @@
 #include <rilievo/shapes.hpp>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <utility>
@@ -72,6 +75,33 @@ Mesh blob(int subdivisions) {
                           0.015 * std::sin(31.0 * p.x() + 17.0 * p.y() + 11.0 * p.z());
     mesh.vertices.row(v) = radius * p;
   }
+  return mesh;
+}
+
+Mesh ring(int segments, double ring_y, double ring_z, double tube) {
+  const int around = std::max(3, segments), section = std::max(3, segments / 4);
+  Mesh mesh;
+  mesh.vertices.resize(around * section, 3);
+  mesh.faces.resize(2 * around * section, 3);
+  for (int i = 0; i < around; ++i) {
+    const double u = 2.0 * M_PI * i / around;
+    const Eigen::Vector3d centre(0.0, ring_y * std::cos(u), ring_z * std::sin(u));
+    const Eigen::Vector3d tangent = Eigen::Vector3d(0.0, -ring_y * std::sin(u), ring_z * std::cos(u)).normalized();
+    const Eigen::Vector3d side = Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d outward = tangent.cross(side);
+    for (int j = 0; j < section; ++j) {
+      const double w = 2.0 * M_PI * j / section;
+      mesh.vertices.row(i * section + j) = centre + tube * (std::cos(w) * outward + std::sin(w) * side);
+    }
+  }
+  int f = 0;
+  for (int i = 0; i < around; ++i)
+    for (int j = 0; j < section; ++j) {
+      const int a = i * section + j, b = ((i + 1) % around) * section + j;
+      const int c = ((i + 1) % around) * section + (j + 1) % section, d = i * section + (j + 1) % section;
+      mesh.faces.row(f++) << a, b, c;
+      mesh.faces.row(f++) << a, c, d;
+    }
   return mesh;
 }
 

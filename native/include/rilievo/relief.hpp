@@ -45,6 +45,7 @@ struct StageTime {
 struct Relief {
   Vertices vertices;      // input's vertex order; relief frame (z = 0 plane) or input frame
   Eigen::VectorXd depth;  // height above the plane, input units
+  Vertices reference;     // the input in the relief frame before compression, input units
   HandleSets handles;
   std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
   std::vector<int> anchors;  // per part without handles, the vertex that fixes its depth

@@ -16,6 +16,11 @@ Mesh height_field(int cells, const std::function<double(double, double)>& height
 // A sphere with bumps of several sizes, an arbitrary detailed "sculpture" of one part.
 Mesh blob(int subdivisions);
 
+// A ring tube in the y–z plane: its centre line is an ellipse with radii `ring_y`, `ring_z`,
+// its section a circle of radius `tube`. Seen along −z, the ring's front half hides its back
+// half: depth order matters (the paper's Fig. 5).
+Mesh ring(int segments, double ring_y, double ring_z, double tube);
+
 // Ellipsoid with the given radii, centred at `centre`.
 Mesh ellipsoid(int subdivisions, const Eigen::Vector3d& radii, const Eigen::Vector3d& centre);
 

@@ -1,0 +1,75 @@
+#include "png_image.hpp"
+
+#include <png.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+
+namespace rilievo {
+
+void Image::paste(const Image& other, int left, int top) {
+  for (int y = 0; y < other.height; ++y)
+    for (int x = 0; x < other.width; ++x)
+      if (inside(left + x, top + y)) at(left + x, top + y) = other.pixels[static_cast<size_t>(y) * other.width + x];
+}
+
+void Image::text(const std::string& label, int left, int top, int scale, Rgb colour) {
+  // 5×7 glyphs, one row a byte (the low five bits, leftmost pixel highest).
+  static const std::map<char, std::array<std::uint8_t, 7>> glyphs = {
+      {'0', {14, 17, 19, 21, 25, 17, 14}}, {'1', {4, 12, 4, 4, 4, 4, 14}},   {'2', {14, 17, 1, 2, 4, 8, 31}},
+      {'3', {31, 2, 4, 2, 1, 17, 14}},     {'4', {2, 6, 10, 18, 31, 2, 2}},  {'5', {31, 16, 30, 1, 1, 17, 14}},
+      {'6', {6, 8, 16, 30, 17, 17, 14}},   {'7', {31, 1, 2, 4, 8, 8, 8}},    {'8', {14, 17, 17, 14, 17, 17, 14}},
+      {'9', {14, 17, 17, 15, 1, 2, 12}},   {'-', {0, 0, 0, 31, 0, 0, 0}},    {'.', {0, 0, 0, 0, 0, 12, 12}},
+      {'d', {12, 18, 18, 12, 0, 0, 0}},  // the degree sign
+  };
+  int cursor = left;
+  for (const char c : label) {
+    const auto glyph = glyphs.find(c);
+    if (glyph != glyphs.end())
+      for (int row = 0; row < 7; ++row)
+        for (int col = 0; col < 5; ++col)
+          if (glyph->second[row] & (1 << (4 - col)))
+            for (int dy = 0; dy < scale; ++dy)
+              for (int dx = 0; dx < scale; ++dx) {
+                const int x = cursor + col * scale + dx, y = top + row * scale + dy;
+                if (inside(x, y)) at(x, y) = colour;
+              }
+    cursor += 6 * scale;
+  }
+}
+
+void write_png(const std::string& path, const Image& image) {
+  const std::filesystem::path target(path);
+  const std::filesystem::path temporary = target.parent_path() / ("." + target.filename().string() + ".tmp");
+  FILE* file = std::fopen(temporary.c_str(), "wb");
+  if (!file) throw std::runtime_error("cannot write '" + path + "'");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  bool ok = png && info;
+  if (ok && setjmp(png_jmpbuf(png))) ok = false;  // libpng reports errors by longjmp
+  else if (ok) {
+    png_init_io(png, file);
+    png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height; ++y)
+      png_write_row(png, reinterpret_cast<png_const_bytep>(image.pixels.data() + static_cast<size_t>(y) * image.width));
+    png_write_end(png, nullptr);
+  }
+  png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
+  const bool closed = std::fclose(file) == 0;
+  std::error_code error;
+  if (!ok || !closed) {
+    std::filesystem::remove(temporary, error);
+    throw std::runtime_error("cannot write '" + path + "'");
+  }
+  std::filesystem::rename(temporary, target, error);
+  if (error) {
+    std::filesystem::remove(temporary, error);
+    throw std::runtime_error("cannot move '" + path + "' into place");
+  }
+}
+
+}  // namespace rilievo

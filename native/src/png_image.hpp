@@ -1,0 +1,27 @@
+#pragma once
+// An 8-bit RGB image and its PNG writer (libpng); the only place that knows libpng.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace rilievo {
+
+using Rgb = std::array<std::uint8_t, 3>;
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<Rgb> pixels;  // rows top to bottom
+
+  Image(int w, int h, Rgb fill) : width(w), height(h), pixels(static_cast<size_t>(w) * h, fill) {}
+  Rgb& at(int x, int y) { return pixels[static_cast<size_t>(y) * width + x]; }
+  bool inside(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
+  void paste(const Image& other, int left, int top);
+  // Digits, '-', '.' and '°' from a 5×7 bitmap, scaled by `scale`.
+  void text(const std::string& label, int left, int top, int scale, Rgb colour);
+};
+
+// Writes atomically (a temporary file renamed into place). Throws std::runtime_error.
+void write_png(const std::string& path, const Image& image);
+
+}  // namespace rilievo

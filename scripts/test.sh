@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The same set-up as the demo, then every test. CI runs exactly this.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${RILIEVO_BUILD_DIR:-$root/build}
+
+"$root/scripts/deps.sh"
+RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh" -DRILIEVO_BUILD_TESTS=ON
+
+cd "$build"
+ctest --output-on-failure -j "${RILIEVO_JOBS:-$(nproc)}" --timeout 900

@@ -1,0 +1,40 @@
+#pragma once
+// Invariants every relief must satisfy, shared by the end-to-end tests.
+#include <rilievo/relief.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+namespace rilievo::testing {
+
+inline double bounding_diagonal(const Vertices& vertices) {
+  return (vertices.colwise().maxCoeff() - vertices.colwise().minCoeff()).norm();
+}
+
+// The relief (in the relief frame) against its input: same vertex count, every attaching point
+// on the plane, nothing the viewer saw cut behind it, and x, y as the frame puts them.
+inline void expect_relief_invariants(const Mesh& input, const Relief& relief) {
+  ASSERT_EQ(relief.vertices.rows(), input.vertices.rows());
+  ASSERT_TRUE(relief.vertices.allFinite());
+  const double diagonal = bounding_diagonal(relief.vertices);
+  for (const int v : relief.handles.attaching) EXPECT_LE(std::abs(relief.vertices(v, 2)), 1e-6 * diagonal) << v;
+  EXPECT_EQ(relief.quality.front_cut, 0.0);
+
+  // x and y are the input's, rotated into the frame (the default view is along −z, up +y, so
+  // the rotation is the identity and only the bounding-box centre moves).
+  const Eigen::RowVector3d centre =
+      0.5 * (input.vertices.colwise().minCoeff() + input.vertices.colwise().maxCoeff());
+  const Eigen::Vector3d view = relief.params.frame.view;
+  if (view.isApprox(Eigen::Vector3d(0, 0, -1)) && !relief.params.frame.up) {
+    const double scale = bounding_diagonal(input.vertices);
+    for (Eigen::Index v = 0; v < input.vertices.rows(); ++v) {
+      EXPECT_NEAR(relief.vertices(v, 0), input.vertices(v, 0) - centre.x(), 1e-9 * scale);
+      EXPECT_NEAR(relief.vertices(v, 1), input.vertices(v, 1) - centre.y(), 1e-9 * scale);
+    }
+  }
+  EXPECT_EQ(relief.depth.size(), input.vertices.rows());
+  EXPECT_TRUE(relief.depth.isApprox(relief.vertices.col(2)));
+}
+
+}  // namespace rilievo::testing

@@ -1,0 +1,220 @@
+// The rilievo command line: results, reports, progress, and bad input that leaves nothing behind.
+#include <rilievo/mesh_io.hpp>
+#include <rilievo/shapes.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace rilievo {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string stderr_text;
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    folder_ = fs::path(::testing::TempDir()) / (std::string("rilievo_cli_") + info->name());
+    fs::remove_all(folder_);
+    fs::create_directories(folder_);
+    write_mesh_atomic(path("skeleton.obj"), shapes::skeleton(2));
+  }
+  void TearDown() override { fs::remove_all(folder_); }
+
+  std::string path(const std::string& name) const { return (folder_ / name).string(); }
+
+  CommandResult run(const std::string& arguments) const {
+    const std::string log = path("stderr.txt");
+    const std::string command = std::string(RILIEVO_CLI) + " " + arguments + " 2>" + log;
+    const int status = std::system(command.c_str());
+    CommandResult result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream file(log);
+    std::stringstream text;
+    text << file.rdbuf();
+    result.stderr_text = text.str();
+    fs::remove(log);
+    return result;
+  }
+
+  // The folder holds exactly these files: no partial output, no temporary left over.
+  void expect_files(std::vector<std::string> names) const {
+    std::vector<std::string> present;
+    for (const auto& entry : fs::directory_iterator(folder_)) present.push_back(entry.path().filename().string());
+    std::sort(present.begin(), present.end());
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(present, names);
+  }
+
+  void write_text(const std::string& name, const std::string& text) const { std::ofstream(path(name)) << text; }
+
+  void expect_refused(const std::string& arguments, const std::string& reason_part) const {
+    SCOPED_TRACE(arguments);
+    const CommandResult result = run(arguments);
+    EXPECT_NE(result.exit_code, 0);
+    EXPECT_EQ(result.stderr_text.rfind("rilievo: error: ", 0), 0u) << result.stderr_text;
+    EXPECT_EQ(std::count(result.stderr_text.begin(), result.stderr_text.end(), '\n'), 1) << result.stderr_text;
+    EXPECT_NE(result.stderr_text.find(reason_part), std::string::npos) << result.stderr_text;
+    EXPECT_FALSE(fs::exists(path("out.obj")));
+  }
+
+  fs::path folder_;
+};
+
+TEST_F(Cli, WritesReliefAndReportWithProgressPerStage) {
+  const CommandResult result = run(path("skeleton.obj") + " " + path("out.ply") + " --report " + path("report.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  for (const char* stage : {"frame", "locate", "back_handles", "attach", "targets", "enhance", "solve", "quality", "total"})
+    EXPECT_NE(result.stderr_text.find(std::string("rilievo: ") + stage), std::string::npos) << stage;
+
+  const Mesh input = read_mesh(path("skeleton.obj"));
+  const Mesh output = read_mesh(path("out.ply"));
+  EXPECT_EQ(output.vertices.rows(), input.vertices.rows());
+  EXPECT_EQ(output.faces, input.faces);
+
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(path("report.json")));
+  EXPECT_EQ(report["input"]["vertices"], input.vertices.rows());
+  EXPECT_EQ(report["input"]["faces"], input.faces.rows());
+  EXPECT_EQ(report["params"]["alpha"], 0.4);
+  EXPECT_EQ(report["params"]["t"], 0.7);
+  EXPECT_EQ(report["params"]["grid"], 20);
+  EXPECT_EQ(report["params"]["groups"], 10);
+  EXPECT_EQ(report["quality"]["front_cut"], 0.0);
+  const double diagonal = (output.vertices.colwise().maxCoeff() - output.vertices.colwise().minCoeff()).norm();
+  for (const int v : report["handles"]["attaching"].get<std::vector<int>>())
+    EXPECT_LE(std::abs(output.vertices(v, 2)), 1e-6 * diagonal);
+  expect_files({"skeleton.obj", "out.ply", "report.json"});
+}
+
+TEST_F(Cli, HandlesFromAReportComeBackAsGiven) {
+  ASSERT_EQ(run(path("skeleton.obj") + " " + path("first.obj") + " --quiet --report " + path("first.json")).exit_code, 0);
+  nlohmann::json report = nlohmann::json::parse(std::ifstream(path("first.json")));
+  auto attaching = report["handles"]["attaching"].get<std::vector<int>>();
+  ASSERT_GE(attaching.size(), 4u);
+  attaching.resize(attaching.size() / 2);
+  attaching.push_back(0);
+  nlohmann::json edited = {{"attaching", attaching}, {"back", report["handles"]["back"]}};
+  write_text("edited.json", edited.dump());
+  const CommandResult result = run(path("skeleton.obj") + " " + path("second.obj") + " --quiet --handles " +
+                         path("edited.json") + " --report " + path("second.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  const nlohmann::json second = nlohmann::json::parse(std::ifstream(path("second.json")));
+  auto expected = attaching;
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(second["handles"]["attaching"].get<std::vector<int>>(), expected);
+  const Mesh output = read_mesh(path("second.obj"));
+  for (const int v : attaching) EXPECT_NEAR(output.vertices(v, 2), 0.0, 1e-9);
+}
+
+TEST_F(Cli, InputFrameMapsBackToTheModelsPlace) {
+  ASSERT_EQ(run(path("skeleton.obj") + " " + path("out.obj") + " --quiet --frame input").exit_code, 0);
+  const Mesh input = read_mesh(path("skeleton.obj"));
+  const Mesh output = read_mesh(path("out.obj"));
+  // The default view is along −z: x and y stay exactly, only z moves.
+  EXPECT_LT((output.vertices.leftCols<2>() - input.vertices.leftCols<2>()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT((output.vertices.col(2) - input.vertices.col(2)).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST_F(Cli, BadArgumentsAreRefusedWithOneLineAndNoFile) {
+  const std::string io = path("skeleton.obj") + " " + path("out.obj");
+  expect_refused(io + " --alpha 0", "alpha");
+  expect_refused(io + " --alpha 1.5", "alpha");
+  expect_refused(io + " --t 2", "t must be");
+  expect_refused(io + " --t -0.5", "t must be");
+  expect_refused(io + " --grid 0", "grid");
+  expect_refused(io + " --groups 0", "groups");
+  expect_refused(io + " --theta -5", "theta");
+  expect_refused(io + " --beta much", "beta");
+  expect_refused(io + " --beta -1", "beta");
+  expect_refused(io + " --view 0 0 0", "view vector");
+  expect_refused(io + " --up 0 0 0", "up vector");
+  expect_refused(io + " --view 0 1 0 --up 0 -2 0", "parallel");
+  expect_refused(io + " --method magic", "unknown method");
+  expect_refused(io + " --frame sideways", "frame");
+  expect_refused(path("skeleton.obj") + " " + path("out.xyz"), "not a mesh file");
+  expect_files({"skeleton.obj"});
+}
+
+TEST_F(Cli, BadMeshesAreRefusedWithOneLineAndNoFile) {
+  expect_refused(path("missing.obj") + " " + path("out.obj"), "no such file");
+  write_text("empty.obj", "# nothing here\n");
+  expect_refused(path("empty.obj") + " " + path("out.obj"), "no triangles");
+  write_text("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  expect_refused(path("points.obj") + " " + path("out.obj"), "no triangles");
+  write_text("nan.obj", "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n");
+  expect_refused(path("nan.obj") + " " + path("out.obj"), "non-finite");
+  write_text("inf.off", "OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n");
+  expect_refused(path("inf.off") + " " + path("out.obj"), "non-finite");
+  {
+    // Binary PLY carries NaN as it is: the reader keeps it and validation names it.
+    std::ofstream ply(path("nan.ply"), std::ios::binary);
+    ply << "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+           "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    const float coordinates[9] = {0, 0, 0, 1, 0, std::nanf(""), 0, 1, 0};
+    ply.write(reinterpret_cast<const char*>(coordinates), sizeof coordinates);
+    const unsigned char corners = 3;
+    const int face[3] = {0, 1, 2};
+    ply.write(reinterpret_cast<const char*>(&corners), 1);
+    ply.write(reinterpret_cast<const char*>(face), sizeof face);
+  }
+  expect_refused(path("nan.ply") + " " + path("out.obj"), "non-finite coordinate");
+  write_text("noise.ply", "this is not a ply file\n");
+  expect_refused(path("noise.ply") + " " + path("out.obj"), "noise.ply");
+  write_text("flat.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
+  expect_refused(path("flat.obj") + " " + path("out.obj"), "no extent");
+}
+
+TEST_F(Cli, HandleFilesNamingMissingVerticesAreRefused) {
+  const std::string io = path("skeleton.obj") + " " + path("out.obj");
+  write_text("far.json", R"({"attaching": [0, 99999999]})");
+  expect_refused(io + " --handles " + path("far.json"), "does not exist");
+  write_text("negative.json", R"({"handles": {"back": [-1]}})");
+  expect_refused(io + " --handles " + path("negative.json"), "does not exist");
+  write_text("broken.json", R"({"attaching": [0, )");
+  expect_refused(io + " --handles " + path("broken.json"), "not valid JSON");
+  write_text("none.json", R"({"something": []})");
+  expect_refused(io + " --handles " + path("none.json"), "none of");
+  expect_refused(io + " --handles " + path("absent.json"), "cannot open");
+}
+
+TEST_F(Cli, FailureLeavesAnExistingOutputUntouched) {
+  write_text("out.obj", "keep me\n");
+  const CommandResult result = run(path("skeleton.obj") + " " + path("out.obj") + " --alpha 7");
+  EXPECT_EQ(result.exit_code, 2);
+  std::ifstream file(path("out.obj"));
+  std::string line;
+  std::getline(file, line);
+  EXPECT_EQ(line, "keep me");
+}
+
+TEST_F(Cli, EveryFormatRoundTrips) {
+  // A single blob: STL keeps no vertex identity, so only a mesh without coincident vertices
+  // comes back with the same faces.
+  const Mesh blob = shapes::blob(3);
+  write_mesh_atomic(path("blob.obj"), blob);
+  for (const char* ext : {".obj", ".ply", ".off", ".stl"}) {
+    SCOPED_TRACE(ext);
+    const std::string out = path(std::string("out") + ext);
+    ASSERT_EQ(run(path("blob.obj") + " " + out + " --quiet").exit_code, 0);
+    const Mesh output = read_mesh(out);
+    EXPECT_EQ(output.vertices.rows(), blob.vertices.rows());
+    EXPECT_EQ(output.faces.rows(), blob.faces.rows());
+    fs::remove(out);
+  }
+}
+
+}  // namespace
+}  // namespace rilievo

@@ -1,0 +1,222 @@
+// End to end on generated meshes: the pipeline's invariants, the baselines, the re-solve.
+#include "relief_checks.hpp"
+
+#include <rilievo/report.hpp>
+#include <rilievo/shapes.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rilievo {
+namespace {
+
+using testing::expect_relief_invariants;
+
+// A bust-like blob seen from the front: a sculpture with detail and back handles.
+Mesh bust() {
+  Mesh mesh = shapes::blob(4);
+  mesh.vertices.col(2) *= 0.6;
+  return mesh;
+}
+
+ReliefParams with_method(Method method, double alpha = 0.4) {
+  ReliefParams params;
+  params.method = method;
+  params.locate.alpha = alpha;
+  return params;
+}
+
+TEST(Pipeline, SkeletonKeepsTopologyAttachesAndCutsNothing) {
+  const Mesh mesh = shapes::skeleton(3);
+  const Relief relief = make_relief(mesh, ReliefParams{});
+  expect_relief_invariants(mesh, relief);
+  EXPECT_GE(relief.handles.attaching.size(), 4u);
+  EXPECT_EQ(relief.input.vertices, mesh.vertices.rows());
+  EXPECT_EQ(relief.input.faces, mesh.faces.rows());
+  for (const StageTime& stage : relief.seconds) EXPECT_GE(stage.seconds, 0.0);
+  EXPECT_GT(relief.total_seconds, 0.0);
+}
+
+TEST(Pipeline, EveryMethodKeepsTheInvariants) {
+  const Mesh mesh = shapes::skeleton(2);
+  for (const Method method : {Method::Paper, Method::Laplacian, Method::AttachOnly}) {
+    SCOPED_TRACE(method_name(method));
+    expect_relief_invariants(mesh, make_relief(mesh, with_method(method)));
+  }
+}
+
+TEST(Pipeline, CompressBaselineIsCompressionAndCut) {
+  const Mesh mesh = bust();
+  const Relief relief = make_relief(mesh, with_method(Method::Compress, 0.5));
+  const Relief untouched = make_relief(mesh, with_method(Method::Compress, 1.0));
+  // Depth is α·d̄ cut at the plane, so at α = 0.5 every positive depth halves.
+  int positive = 0;
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
+    EXPECT_GE(relief.depth[v], 0.0);
+    if (untouched.depth[v] > 0.0) {
+      EXPECT_NEAR(relief.depth[v], 0.5 * untouched.depth[v], 1e-9);
+      ++positive;
+    }
+  }
+  EXPECT_GT(positive, 0);
+  EXPECT_TRUE(relief.handles.attaching.empty());
+}
+
+TEST(Pipeline, BiLaplacianHasNoCuspWhereLaplacianHasOne) {
+  // Fig. 7: the first-order solve puts the whole Laplacian residual on the handles (a kink at
+  // each); the bi-Laplacian spreads it over the surface.
+  const Mesh mesh = shapes::skeleton(3);
+  const Relief bilaplacian = make_relief(mesh, with_method(Method::Paper));
+  const Relief laplacian = make_relief(mesh, with_method(Method::Laplacian));
+  ASSERT_FALSE(bilaplacian.handles.back.empty());
+  EXPECT_GT(laplacian.quality.cusp_share, 0.99);
+  EXPECT_LT(bilaplacian.quality.cusp_share, 0.8);
+  EXPECT_LT(bilaplacian.quality.cusp_share, laplacian.quality.cusp_share - 0.2);
+}
+
+TEST(Pipeline, AllBackHandlesKeepDepthOrderBetterThanAttachingPointsAlone) {
+  // Fig. 5: constraining only the attaching points lets parts sink into others.
+  const Mesh mesh = shapes::skeleton(3);
+  const Relief paper = make_relief(mesh, with_method(Method::Paper, 0.7));
+  const Relief attach_only = make_relief(mesh, with_method(Method::AttachOnly, 0.7));
+  EXPECT_GT(paper.quality.front_visible_kept, attach_only.quality.front_visible_kept);
+  EXPECT_LT(paper.quality.mna_deg, attach_only.quality.mna_deg);
+}
+
+TEST(Pipeline, InputFrameOverlaysTheOriginalFromTheView) {
+  const Mesh mesh = shapes::skeleton(2);
+  ReliefParams params;
+  params.frame.view = Eigen::Vector3d(0.3, -0.2, -1.0);
+  params.output_frame = OutputFrame::Input;
+  const Relief relief = make_relief(mesh, params);
+  // Seen along the view, every vertex stays where it was: only its depth along the view moves.
+  const Eigen::Vector3d view = params.frame.view.normalized();
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
+    const Eigen::Vector3d moved = relief.vertices.row(v) - mesh.vertices.row(v);
+    EXPECT_LT((moved - moved.dot(view) * view).norm(), 1e-9) << v;
+  }
+  // The plane passes through the reference point, perpendicular to the view: the attaching
+  // points all have the same depth along it.
+  ASSERT_GE(relief.handles.attaching.size(), 2u);
+  const double plane = view.dot(relief.vertices.row(relief.handles.attaching.front()).transpose());
+  for (const int v : relief.handles.attaching)
+    EXPECT_NEAR(view.dot(relief.vertices.row(v).transpose()), plane, 1e-9);
+}
+
+TEST(Pipeline, GivenHandlesAreHonouredExactly) {
+  const Mesh mesh = shapes::skeleton(2);
+  const Relief first = make_relief(mesh, ReliefParams{});
+  HandleSets edited = first.handles;
+  ASSERT_GE(edited.attaching.size(), 4u);
+  edited.attaching.resize(edited.attaching.size() / 2);  // the artist removes half ...
+  const int added = first.handles.back.empty() ? 0 : first.handles.back.front();
+  edited.attaching.push_back(added);  // ... and attaches a back handle instead
+  const Relief second = make_relief(mesh, ReliefParams{}, edited);
+  EXPECT_EQ(second.handles.attaching.size(), edited.attaching.size());
+  const double diagonal = testing::bounding_diagonal(second.vertices);
+  for (const int v : edited.attaching) EXPECT_LE(std::abs(second.vertices(v, 2)), 1e-6 * diagonal);
+  for (const int v : second.handles.back) EXPECT_NE(v, added);  // a vertex sits in one set only
+}
+
+TEST(Pipeline, HandlesNamingMissingVerticesAreRefused) {
+  const Mesh mesh = shapes::icosphere(1);
+  HandleSets bad;
+  bad.attaching = {0, static_cast<int>(mesh.vertices.rows())};
+  EXPECT_THROW(make_relief(mesh, ReliefParams{}, bad), InputError);
+}
+
+TEST(Pipeline, SphereWithoutHandlesFallsBackAndStaysRegular) {
+  // A sphere's back lies behind the plane already: no handle qualifies, and the fallback anchor
+  // keeps the system regular.
+  const Mesh mesh = shapes::icosphere(3);
+  const Relief relief = make_relief(mesh, ReliefParams{});
+  EXPECT_TRUE(relief.handles.attaching.empty());
+  EXPECT_EQ(relief.parts.fallback, 1);
+  EXPECT_EQ(relief.anchors.size(), 1u);
+  EXPECT_TRUE(relief.vertices.allFinite());
+  EXPECT_EQ(relief.quality.front_cut, 0.0);
+}
+
+TEST(Pipeline, ResolveBetaReusesTheFactorization) {
+  const Mesh mesh = shapes::skeleton(2);
+  ReliefSolver solver(mesh, ReliefParams{});
+  const int factored = solver.factorizations();
+  const Relief& again = solver.resolve_beta(std::nullopt);
+  // The unguarded system and the two guarded ones used last are kept.
+  EXPECT_LE(solver.factorizations(), factored + std::max(0, again.guard_rounds - 2));
+  const Relief fresh = make_relief(mesh, ReliefParams{});
+  EXPECT_LT((again.depth - fresh.depth).norm(), 1e-9 * (1.0 + fresh.depth.norm()));
+
+  // Another β: a new right-hand side on the kept factorization without guards; the active set
+  // is rebuilt from there, so the result is exactly a fresh solve's.
+  const Eigen::VectorXd depth_before = again.depth;
+  const Relief& stronger = solver.resolve_beta(3.0);
+  EXPECT_EQ(stronger.beta, 3.0);
+  EXPECT_GT((stronger.depth - depth_before).cwiseAbs().maxCoeff(), 1e-6);  // β took effect
+  EXPECT_LE(solver.factorizations(), factored + again.guard_rounds + stronger.guard_rounds);  // not the unguarded one
+  ReliefParams params;
+  params.enhance.beta = 3.0;
+  const Relief fresh_stronger = make_relief(mesh, params);
+  EXPECT_EQ(stronger.guards, fresh_stronger.guards);
+  EXPECT_LT((stronger.depth - fresh_stronger.depth).norm(), 1e-9 * (1.0 + fresh_stronger.depth.norm()));
+}
+
+TEST(Pipeline, ReportCarriesEverySection) {
+  const Mesh mesh = shapes::skeleton(1);
+  const nlohmann::json report = report_json(make_relief(mesh, ReliefParams{}));
+  for (const char* key : {"input", "params", "handles", "quality", "seconds", "parts", "solve"})
+    EXPECT_TRUE(report.contains(key)) << key;
+  EXPECT_EQ(report["input"]["vertices"], mesh.vertices.rows());
+  EXPECT_EQ(report["params"]["beta"], 2.0);  // auto at α = 0.4
+  EXPECT_GT(report["params"]["epsilon"].get<double>(), 0.0);
+  for (const char* key : {"mna_deg", "normal_psnr_db", "front_visible_kept", "front_cut", "depth_ratio"})
+    EXPECT_TRUE(report["quality"].contains(key)) << key;
+  for (const char* key : {"total", "frame", "locate", "back_handles", "attach", "targets", "enhance", "solve", "quality"})
+    EXPECT_TRUE(report["seconds"].contains(key)) << key;
+}
+
+TEST(Pipeline, BadParametersAreRefused) {
+  const Mesh mesh = shapes::icosphere(1);
+  const auto refused = [&](auto change) {
+    ReliefParams params;
+    change(params);
+    EXPECT_THROW(make_relief(mesh, params), InputError);
+  };
+  refused([](ReliefParams& p) { p.locate.alpha = 0.0; });
+  refused([](ReliefParams& p) { p.locate.alpha = 1.5; });
+  refused([](ReliefParams& p) { p.locate.alpha = std::nan(""); });
+  refused([](ReliefParams& p) { p.attach.t = -0.1; });
+  refused([](ReliefParams& p) { p.attach.t = 1.1; });
+  refused([](ReliefParams& p) { p.back_handles.grid = 0; });
+  refused([](ReliefParams& p) { p.attach.groups = 0; });
+  refused([](ReliefParams& p) { p.back_handles.theta_deg = -1; });
+  refused([](ReliefParams& p) { p.back_handles.vd = -1; });
+  refused([](ReliefParams& p) { p.enhance.beta = -1.0; });
+  refused([](ReliefParams& p) { p.connect.epsilon = -1.0; });
+  refused([](ReliefParams& p) { p.frame.view = Eigen::Vector3d::Zero(); });
+  refused([](ReliefParams& p) { p.frame.up = Eigen::Vector3d(0, 0, 2); });  // parallel to the view
+}
+
+TEST(Pipeline, BadMeshesAreRefused) {
+  Mesh empty;
+  EXPECT_THROW(make_relief(empty, ReliefParams{}), InputError);
+  Mesh nan = shapes::icosphere(1);
+  nan.vertices(3, 1) = std::nan("");
+  EXPECT_THROW(make_relief(nan, ReliefParams{}), InputError);
+  Mesh infinite = shapes::icosphere(1);
+  infinite.vertices(0, 0) = INFINITY;
+  EXPECT_THROW(make_relief(infinite, ReliefParams{}), InputError);
+  Mesh bad_index = shapes::icosphere(1);
+  bad_index.faces(0, 0) = 1000;
+  EXPECT_THROW(make_relief(bad_index, ReliefParams{}), InputError);
+  Mesh point;
+  point.vertices = Vertices::Zero(3, 3);
+  point.faces = Faces(1, 3);
+  point.faces << 0, 1, 2;
+  EXPECT_THROW(make_relief(point, ReliefParams{}), InputError);
+}
+
+}  // namespace
+}  // namespace rilievo
