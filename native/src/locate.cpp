@@ -18,25 +18,20 @@ double visibility_tolerance(double mean_edge_normalized) {
   return std::max(0.25 * mean_edge_normalized, 1e-5);
 }
 
-Visibility compute_visibility(const Vertices& positions, const Faces& faces,
-                              const Adjacency& adjacency, int resolution, double tolerance) {
+Visibility compute_visibility(const Vertices& positions, const Faces& faces, int resolution, double tolerance) {
   const RasterGrid grid = make_grid(positions, resolution);
   Visibility visibility;
-  visibility.from_back = visible_vertices(positions, faces, adjacency,
-                                          rasterize(positions, faces, grid, Facing::Back), tolerance);
-  visibility.from_front = visible_vertices(positions, faces, adjacency,
-                                           rasterize(positions, faces, grid, Facing::Front), tolerance);
+  visibility.from_back = visible_vertices(positions, faces, rasterize(positions, faces, grid, Facing::Back), tolerance);
+  visibility.from_front = visible_vertices(positions, faces, rasterize(positions, faces, grid, Facing::Front), tolerance);
   return visibility;
 }
 
-Location locate(const Vertices& positions, const Faces& faces, const Adjacency& adjacency,
-                const LocateParams& params) {
+Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params) {
   const double edge = mean_edge_length(positions, faces);
   Location location;
   location.raster_resolution =
       params.raster_resolution > 0 ? params.raster_resolution : visibility_resolution(edge);
-  location.visibility = compute_visibility(positions, faces, adjacency, location.raster_resolution,
-                                           visibility_tolerance(edge));
+  location.visibility = compute_visibility(positions, faces, location.raster_resolution, visibility_tolerance(edge));
 
   const Eigen::Index n = positions.rows();
   double least = std::numeric_limits<double>::infinity();

@@ -1,8 +1,6 @@
 #pragma once
 // Stage 1b: initial location [paper 3.1]. Visibility by depth sampling, the reference point,
 // and the linear compression d = α·d̄.
-#include "topology.hpp"
-
 #include <rilievo/mesh.hpp>
 #include <rilievo/params.hpp>
 
@@ -31,12 +29,10 @@ int visibility_resolution(double mean_edge_normalized);
 // Tolerance below which a face in front of a vertex does not hide it.
 double visibility_tolerance(double mean_edge_normalized);
 
-Visibility compute_visibility(const Vertices& positions, const Faces& faces,
-                              const Adjacency& adjacency, int resolution, double tolerance);
+Visibility compute_visibility(const Vertices& positions, const Faces& faces, int resolution, double tolerance);
 
 // `positions` are in the normalized frame. The reference point is the front vertex (not a back
 // vertex) of least depth; when every vertex is a back vertex, the deepest vertex overall.
-Location locate(const Vertices& positions, const Faces& faces, const Adjacency& adjacency,
-                const LocateParams& params);
+Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params);
 
 }  // namespace rilievo

@@ -120,7 +120,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   validate_params(params);
   stage("frame", [&] { prepare(); });
   stage("locate", [&] {
-    location = locate(normalized, mesh.faces, adjacency, params.locate);
+    location = locate(normalized, mesh.faces, params.locate);
     for (size_t v = 0; v < parts.part.size(); ++v)
       if (parts.part[v] < 0) location.visibility.from_back[v] = location.visibility.from_front[v] = 0;
   });
@@ -305,7 +305,7 @@ void ReliefSolver::State::solve() {
 void ReliefSolver::State::measure() {
   Vertices relief_normalized = normalized;
   relief_normalized.col(2) = relief_depth;
-  const QualityInputs inputs{reference, relief_normalized, mesh.faces, adjacency, location.visibility.from_front,
+  const QualityInputs inputs{reference, relief_normalized, mesh.faces, location.visibility.from_front,
                              face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
   relief.quality = measure_quality(inputs);
   if (solves()) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, fixed);

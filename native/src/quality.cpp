@@ -32,8 +32,8 @@ Quality measure_quality(const QualityInputs& in) {
   Quality quality;
   const Vertices reference_normals = vertex_normals(in.reference, in.faces, in.face_sign);
   const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
-  const Visibility relief_visibility = compute_visibility(in.relief, in.faces, in.adjacency,
-                                                          in.visibility_resolution, in.visibility_tolerance);
+  const Visibility relief_visibility =
+      compute_visibility(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance);
   const Eigen::Vector3d lo = in.reference.colwise().minCoeff(), hi = in.reference.colwise().maxCoeff();
   const double cut_depth = -1e-3 * (hi - lo).norm();
 

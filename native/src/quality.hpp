@@ -1,7 +1,6 @@
 #pragma once
 // The quality measures of the method notes, in the normalized relief frame.
 #include "operators.hpp"
-#include "topology.hpp"
 
 #include <rilievo/relief.hpp>
 
@@ -14,7 +13,6 @@ struct QualityInputs {
   const Vertices& reference;  // input after rotation and translation, before compression
   const Vertices& relief;
   const Faces& faces;
-  const Adjacency& adjacency;
   const std::vector<std::uint8_t>& front_visible;  // of the reference
   const std::vector<double>& face_sign;
   int visibility_resolution;

@@ -91,27 +91,32 @@ DepthBuffer rasterize(const Vertices& positions, const Faces& faces, const Raste
 }
 
 std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Faces& faces,
-                                           const Adjacency& adjacency, const DepthBuffer& buffer,
-                                           double tolerance) {
+                                           const DepthBuffer& buffer, double tolerance) {
   const Eigen::Index n = positions.rows();
   std::vector<std::uint8_t> visible(n, 1);
   const RasterGrid& grid = buffer.grid;
+  constexpr double inside = -1e-9;  // barycentric slack: a vertex on a face's edge is covered
   for (Eigen::Index v = 0; v < n; ++v) {
     const double x = positions(v, 0), y = positions(v, 1), z = positions(v, 2);
-    const int f = buffer.face[static_cast<size_t>(grid.row(y)) * grid.width + grid.column(x)];
-    if (f < 0) continue;
-    bool own_surface = false;
-    for (int k = 0; k < 3 && !own_surface; ++k) {
-      const int w = faces(f, k);
-      own_surface = w == v || adjacency.adjacent(static_cast<int>(v), w);
+    const int column = grid.column(x), row = grid.row(y);
+    int tested[9];
+    int count = 0;
+    for (int dy = -1; dy <= 1 && visible[v]; ++dy) {
+      for (int dx = -1; dx <= 1 && visible[v]; ++dx) {
+        const int i = column + dx, j = row + dy;
+        if (i < 0 || j < 0 || i >= grid.width || j >= grid.height) continue;
+        const int f = buffer.face[static_cast<size_t>(j) * grid.width + i];
+        if (f < 0 || std::find(tested, tested + count, f) != tested + count) continue;
+        tested[count++] = f;
+        if (faces(f, 0) == v || faces(f, 1) == v || faces(f, 2) == v) continue;
+        const Eigen::Vector3d w = barycentric_xy(positions, faces, f, x, y);
+        if (w.minCoeff() < inside) continue;
+        const double covering_z = w[0] * positions(faces(f, 0), 2) + w[1] * positions(faces(f, 1), 2) +
+                                  w[2] * positions(faces(f, 2), 2);
+        const double in_front = buffer.facing == Facing::Front ? covering_z - z : z - covering_z;
+        if (in_front > tolerance) visible[v] = 0;
+      }
     }
-    if (own_surface) continue;
-    const Eigen::Vector3d weights = barycentric_xy(positions, faces, f, x, y);
-    const double occluder_z = weights[0] * positions(faces(f, 0), 2) +
-                              weights[1] * positions(faces(f, 1), 2) +
-                              weights[2] * positions(faces(f, 2), 2);
-    const double in_front = buffer.facing == Facing::Front ? occluder_z - z : z - occluder_z;
-    if (in_front > tolerance) visible[v] = 0;
   }
   return visible;
 }

@@ -1,7 +1,5 @@
 #pragma once
 // One orthographic depth rasterizer, shared by visibility (stage 1) and the quality measures.
-#include "topology.hpp"
-
 #include <rilievo/mesh.hpp>
 
 #include <cstdint>
@@ -36,12 +34,12 @@ struct DepthBuffer {
 DepthBuffer rasterize(const Vertices& positions, const Faces& faces, const RasterGrid& grid,
                       Facing facing);
 
-// A vertex is visible unless the face nearest the viewer at its pixel lies farther than
-// `tolerance` in front of it. Faces touching the vertex's 1-ring never hide it, so a vertex
-// is not hidden by its own surface however the mesh is tessellated.
+// A vertex is hidden when a face not incident to it covers its exact x–y position more than
+// `tolerance` in front of it. The candidates are the nearest faces of the 3×3 pixels around
+// the vertex; each is tested at the vertex's own position, not at pixel centres, so the answer
+// does not depend on how the surface around the vertex is tessellated.
 std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Faces& faces,
-                                           const Adjacency& adjacency, const DepthBuffer& buffer,
-                                           double tolerance);
+                                           const DepthBuffer& buffer, double tolerance);
 
 // Barycentric coordinates of (x, y) in face `f`'s x–y projection (may lie outside [0, 1]).
 Eigen::Vector3d barycentric_xy(const Vertices& positions, const Faces& faces, int f, double x,

@@ -4,6 +4,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
@@ -25,6 +26,58 @@ double half_cotangent(const Kernel::Point_2& apex, const Kernel::Point_2& a, con
   const double vx = b.x() - apex.x(), vy = b.y() - apex.y();
   const double sine = std::abs(ux * vy - uy * vx);
   return sine > 1e-300 ? 0.5 * (ux * vx + uy * vy) / sine : 0.0;
+}
+
+struct WeightedEdge {
+  int a, b;
+  double weight;
+};
+
+// The graph the harmonic equation lives on. Cotangent weights are non-negative on a Delaunay
+// triangulation; a small floor keeps co-circular configurations connected. Handles on a line
+// (exactly, or up to rounding, where CGAL's exact predicates still see slivers whose
+// cotangents are noise) are chained in order along it with weights 1/length.
+std::vector<WeightedEdge> handle_graph(const Delaunay& triangulation, int nodes) {
+  std::vector<Kernel::Point_2> point(nodes);
+  for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
+    point[v->info()] = v->point();
+
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : point) mean += Eigen::Vector2d(p.x(), p.y());
+  mean /= nodes;
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const auto& p : point) {
+    const Eigen::Vector2d d = Eigen::Vector2d(p.x(), p.y()) - mean;
+    scatter += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> axes(scatter);
+  const bool on_a_line = triangulation.dimension() < 2 || axes.eigenvalues()[0] <= 1e-18 * axes.eigenvalues()[1];
+
+  std::vector<WeightedEdge> edges;
+  if (on_a_line) {
+    const Eigen::Vector2d along = axes.eigenvectors().col(1);
+    std::vector<int> order(nodes);
+    for (int node = 0; node < nodes; ++node) order[node] = node;
+    const auto position = [&](int node) { return along.dot(Eigen::Vector2d(point[node].x(), point[node].y())); };
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return position(a) < position(b); });
+    for (int k = 0; k + 1 < nodes; ++k)
+      edges.push_back({order[k], order[k + 1],
+                       1.0 / std::max(std::sqrt(CGAL::squared_distance(point[order[k]], point[order[k + 1]])), 1e-12)});
+    return edges;
+  }
+  for (auto edge = triangulation.finite_edges_begin(); edge != triangulation.finite_edges_end(); ++edge) {
+    const auto face = edge->first;
+    const int index = edge->second;
+    const auto a = face->vertex(Delaunay::cw(index));
+    const auto b = face->vertex(Delaunay::ccw(index));
+    double weight = 0.0;
+    if (!triangulation.is_infinite(face)) weight += half_cotangent(face->vertex(index)->point(), a->point(), b->point());
+    const auto opposite = face->neighbor(index);
+    if (!triangulation.is_infinite(opposite))
+      weight += half_cotangent(opposite->vertex(opposite->index(face))->point(), a->point(), b->point());
+    edges.push_back({a->info(), b->info(), std::max(weight, 1e-6)});
+  }
+  return edges;
 }
 
 }  // namespace
@@ -65,36 +118,16 @@ Eigen::VectorXd harmonic_movements(const Vertices& positions, const std::vector<
     node_movement[node] = fixed_count[node] > 0 ? fixed_sum[node] / fixed_count[node] : 0.0;
 
   if (unknowns > 0) {
-    // Cotangent weights are non-negative on a Delaunay triangulation; a small floor keeps
-    // co-circular configurations connected, and collinear handles fall back to 1/length.
     std::vector<Eigen::Triplet<double>> entries;
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
-    for (auto edge = triangulation.finite_edges_begin(); edge != triangulation.finite_edges_end(); ++edge) {
-      const auto face = edge->first;
-      const int index = edge->second;
-      const auto a = face->vertex(Delaunay::cw(index));
-      const auto b = face->vertex(Delaunay::ccw(index));
-      double weight = 0.0;
-      if (triangulation.dimension() == 2) {
-        if (!triangulation.is_infinite(face))
-          weight += half_cotangent(face->vertex(index)->point(), a->point(), b->point());
-        const auto opposite = face->neighbor(index);
-        if (!triangulation.is_infinite(opposite)) {
-          const auto apex = opposite->vertex(opposite->index(face));
-          weight += half_cotangent(apex->point(), a->point(), b->point());
-        }
-        weight = std::max(weight, 1e-6);
-      } else {
-        weight = 1.0 / std::max(std::sqrt(CGAL::squared_distance(a->point(), b->point())), 1e-12);
-      }
-      const int na = a->info(), nb = b->info();
-      for (const auto& [row, other] : {std::pair{na, nb}, std::pair{nb, na}}) {
+    for (const WeightedEdge& edge : handle_graph(triangulation, nodes)) {
+      for (const auto& [row, other] : {std::pair{edge.a, edge.b}, std::pair{edge.b, edge.a}}) {
         const int i = unknown_of[row];
         if (i < 0) continue;
-        entries.emplace_back(i, i, weight);
+        entries.emplace_back(i, i, edge.weight);
         const int j = unknown_of[other];
-        if (j >= 0) entries.emplace_back(i, j, -weight);
-        else rhs[i] += weight * node_movement[other];
+        if (j >= 0) entries.emplace_back(i, j, -edge.weight);
+        else rhs[i] += edge.weight * node_movement[other];
       }
     }
     Eigen::SparseMatrix<double> laplacian(unknowns, unknowns);
