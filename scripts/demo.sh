@@ -11,9 +11,11 @@ RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh" -DRILIEVO_BUILD_TESTS=OFF
 
 mkdir -p "$out"
 "$build/rilievo_shapes" skeleton "$out/skeleton.obj" --subdivisions 3
-"$build/rilievo" "$out/skeleton.obj" "$out/skeleton_relief.obj" --report "$out/skeleton_report.json"
+"$build/rilievo" "$out/skeleton.obj" "$out/skeleton_relief.obj" --report "$out/skeleton_report.json" \
+  --preview "$out/skeleton"
 
 echo
 echo "demo: model   $out/skeleton.obj"
 echo "demo: relief  $out/skeleton_relief.obj"
 echo "demo: report  $out/skeleton_report.json"
+echo "demo: images  $out/skeleton_front.png $out/skeleton_side.png $out/skeleton_angle.png"
