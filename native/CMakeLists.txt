@@ -23,6 +23,7 @@ add_library(rilievo_core STATIC
   src/targets.cpp
   src/topology.cpp
   src/voxel_grid.cpp
+  src/weld.cpp
 )
 target_include_directories(rilievo_core
   PUBLIC include

@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   app.add_option("--grid", params.back_handles.grid, "N of the N x N x N clustering grid")->default_val(20);
   app.add_option("--groups", params.attach.groups, "m groups along x for attaching points")->default_val(10);
   app.add_option("--epsilon", epsilon, "connection distance between parts, input units (default: mean edge)");
+  app.add_option("--smoothing", params.enhance.smoothing_iterations,
+                 "Laplacian filtering passes for the smoothed normals of the enhancement")->default_val(10);
   app.add_flag("--no-connect", no_connect, "do not join separate parts with connection handles");
   app.add_option("--method", method_text, "paper, compress, laplacian or attach-only")->default_str("paper");
   app.add_option("--handles", handles_path, "JSON with handle sets (a report or its 'handles') to use as given");

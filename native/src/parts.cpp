@@ -8,9 +8,10 @@
 
 namespace rilievo {
 
-std::vector<int> connection_handles(const Vertices& positions, const PartLabels& parts, double epsilon) {
-  std::vector<int> handles;
-  if (parts.count < 2 || positions.rows() == 0) return handles;
+std::vector<std::pair<int, int>> connection_handles(const Vertices& positions, const PartLabels& parts,
+                                                    double epsilon) {
+  std::vector<std::pair<int, int>> pairs;
+  if (parts.count < 2 || positions.rows() == 0) return pairs;
   const VoxelGrid voxels(positions, std::max(epsilon, 1e-9));
 
   std::unordered_map<std::int64_t, std::vector<int>> members;
@@ -30,25 +31,28 @@ std::vector<int> connection_handles(const Vertices& positions, const PartLabels&
     const Eigen::Vector3i c = voxels.cell_of(p);
     const int own = parts.part[v];
     if (own < 0) continue;
-    bool paired = false;
-    for (int dz = -1; dz <= 1 && !paired; ++dz)
-      for (int dy = -1; dy <= 1 && !paired; ++dy)
-        for (int dx = -1; dx <= 1 && !paired; ++dx) {
+    int nearest = -1;
+    double nearest_squared = epsilon_squared;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
           const Eigen::Vector3i neighbour = c + Eigen::Vector3i(dx, dy, dz);
           if (!voxels.contains(neighbour)) continue;
           const std::int64_t key = voxels.key(neighbour);
           const auto only = part_in_voxel.find(key);
           if (only == part_in_voxel.end() || only->second == own) continue;
           for (const int w : members[key]) {
-            if (parts.part[w] != own && (positions.row(w).transpose() - p).squaredNorm() <= epsilon_squared) {
-              paired = true;
-              break;
+            if (parts.part[w] == own) continue;
+            const double squared = (positions.row(w).transpose() - p).squaredNorm();
+            if (squared <= nearest_squared) {
+              nearest_squared = squared;
+              nearest = w;
             }
           }
         }
-    if (paired) handles.push_back(static_cast<int>(v));
+    if (nearest >= 0) pairs.emplace_back(static_cast<int>(v), nearest);
   }
-  return handles;
+  return pairs;
 }
 
 Eigen::VectorXd interpolate_movements(const Vertices& positions, const std::vector<int>& targets,

@@ -11,11 +11,13 @@
 
 namespace rilievo {
 
-// Vertices that lie within `epsilon` of a vertex of another part (coincident ones included).
-// Pairs are found through a hashed voxel grid whose cells are `epsilon` wide, so only the 27
-// voxels around a vertex are searched: the same pairs as the paper's N×N×N grid with
-// neighbouring voxels, in time linear in the vertex count. Returns indices, ascending.
-std::vector<int> connection_handles(const Vertices& positions, const PartLabels& parts, double epsilon);
+// Every vertex that lies within `epsilon` of a vertex of another part (coincident ones
+// included), paired with its nearest such vertex; ascending by the first. The vertices are
+// found through a hashed voxel grid whose cells are `epsilon` wide, so only the 27 voxels
+// around a vertex are searched: the same pairs as the paper's N×N×N grid with neighbouring
+// voxels, in time linear in the vertex count. The first vertices are the connection handles.
+std::vector<std::pair<int, int>> connection_handles(const Vertices& positions, const PartLabels& parts,
+                                                    double epsilon);
 
 // Inverse-distance-weighted mean of the sources' movements at each of `targets` (weights sum to
 // one; a target on a source takes its movement). Zero everywhere when there is no source.

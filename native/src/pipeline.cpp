@@ -12,6 +12,7 @@
 #include "solver.hpp"
 #include "targets.hpp"
 #include "topology.hpp"
+#include "weld.hpp"
 
 #include <rilievo/relief.hpp>
 
@@ -59,22 +60,28 @@ HandleSets clean_handles(const HandleSets& given, int vertex_count) {
 
 }  // namespace
 
+// Every stage works on the welded surface (one vertex per position, see weld.hpp); the input's
+// own vertices come back only in finish() and in the handle indices the caller sees.
 struct ReliefSolver::State {
   Mesh mesh;
   ReliefParams params;
   ProgressFn progress;
 
+  Welding weld;
   Adjacency adjacency;
-  PartLabels parts;
+  PartLabels parts;        // connected pieces of the welded surface: each needs a constraint
+  PartLabels input_parts;  // the input's own parts, per surface vertex: what connection handles join
+  int input_part_count = 0;
   ReliefFrame frame;
-  Vertices normalized;     // rotated, normalized input: the operators' geometry
-  Vertices reference;      // normalized input translated so the reference point is at z = 0
+  Vertices normalized;     // rotated, normalized surface: the operators' geometry
+  Vertices reference;      // normalized surface translated so the reference point is at z = 0
   std::vector<double> face_sign;
   Location location;
   double mean_edge = 0.0;  // normalized units
   double epsilon = 0.0;    // normalized units
 
-  HandleSets handles;
+  HandleSets handles;  // surface indices
+  std::vector<std::pair<int, int>> connection_pairs;
   std::vector<int> anchors;
   std::vector<int> constrained;      // handles in use and anchors, ascending
   Eigen::VectorXd constrained_target;  // their target depths, same order
@@ -111,6 +118,9 @@ struct ReliefSolver::State {
   void finish();
 
   bool solves() const { return params.method != Method::Compress; }
+  const Faces& faces() const { return weld.surface.faces; }
+  std::vector<int> to_input(const std::vector<int>& surface_vertices) const;
+  void summarize_parts();
   Eigen::VectorXd relief_depth;  // normalized
 };
 
@@ -120,7 +130,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   validate_params(params);
   stage("frame", [&] { prepare(); });
   stage("locate", [&] {
-    location = locate(normalized, mesh.faces, params.locate);
+    location = locate(normalized, faces(), params.locate);
     for (size_t v = 0; v < parts.part.size(); ++v)
       if (parts.part[v] < 0) location.visibility.from_back[v] = location.visibility.from_front[v] = 0;
   });
@@ -139,27 +149,47 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
 }
 
 void ReliefSolver::State::prepare() {
-  const int n = static_cast<int>(mesh.vertices.rows());
   frame = make_frame(mesh.vertices, params.frame);
-  normalized = to_normalized(frame, mesh.vertices);
-  adjacency = vertex_adjacency(n, mesh.faces);
+  weld = weld_coincident(mesh);
+  const int n = static_cast<int>(weld.surface.vertices.rows());
+  normalized = to_normalized(frame, weld.surface.vertices);
+  adjacency = vertex_adjacency(n, faces());
   parts = label_parts(adjacency);
-  face_sign = outward_face_signs(normalized, mesh.faces, parts.part, parts.count);
-  mean_edge = mean_edge_length(normalized, mesh.faces);
+
+  const PartLabels own = label_parts(vertex_adjacency(static_cast<int>(mesh.vertices.rows()), mesh.faces));
+  input_part_count = own.count;
+  input_parts.count = own.count;
+  input_parts.part.assign(n, -1);
+  for (size_t v = 0; v < own.part.size(); ++v)
+    if (own.part[v] >= 0 && input_parts.part[weld.representative[v]] < 0)
+      input_parts.part[weld.representative[v]] = own.part[v];
+
+  face_sign = outward_face_signs(normalized, faces(), parts.part, parts.count);
+  mean_edge = mean_edge_length(normalized, faces());
   epsilon = params.connect.epsilon ? *params.connect.epsilon * frame.scale : mean_edge;
 }
 
 void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
   const Vertices& compressed = location.positions;
   if (given) {
-    stage("handles", [&] { handles = clean_handles(*given, static_cast<int>(compressed.rows())); });
+    stage("handles", [&] {
+      const HandleSets clean = clean_handles(*given, static_cast<int>(mesh.vertices.rows()));
+      const auto surface = [&](const std::vector<int>& vertices) {
+        std::vector<int> mapped;
+        for (const int v : vertices) mapped.push_back(weld.representative[v]);
+        return mapped;
+      };
+      handles = clean_handles({surface(clean.back), surface(clean.attaching), surface(clean.connection)},
+                              static_cast<int>(compressed.rows()));
+      connection_pairs = connection_handles(normalized, input_parts, epsilon);
+    });
     return;
   }
   std::vector<int> back_handles;
   stage("back_handles", [&] {
-    const Vertices normals = vertex_normals(compressed, mesh.faces, face_sign);
+    const Vertices normals = vertex_normals(compressed, faces(), face_sign);
     const Eigen::VectorXd curvature = mean_curvature(
-        compressed, cotangent_stiffness(compressed, mesh.faces), lumped_mass(compressed, mesh.faces), normals);
+        compressed, cotangent_stiffness(compressed, faces()), lumped_mass(compressed, faces()), normals);
     back_handles = cluster_in_voxels(
         compressed,
         back_handle_candidates(compressed, normals, curvature, location.visibility.from_back, params.back_handles),
@@ -167,10 +197,15 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
   });
   stage("attach", [&] { handles = select_attaching(compressed, back_handles, params.attach); });
   stage("connect", [&] {
-    if (!params.connect.enabled || parts.count < 2) return;
+    // The pairs are found even when they are not used, so the quality report can show what
+    // happens to them without connection handles.
+    connection_pairs = connection_handles(normalized, input_parts, epsilon);
+    if (!params.connect.enabled) return;
+    std::vector<int> paired;
+    for (const auto& [v, w] : connection_pairs) paired.push_back(v);
     std::set<int> taken(handles.back.begin(), handles.back.end());
     taken.insert(handles.attaching.begin(), handles.attaching.end());
-    for (const int v : connection_handles(normalized, parts, epsilon))
+    for (const int v : sorted_unique(paired))
       if (!taken.count(v)) handles.connection.push_back(v);
   });
 }
@@ -218,33 +253,44 @@ void ReliefSolver::State::set_targets() {
       constrained.push_back(targets[k].first);
       constrained_target[static_cast<Eigen::Index>(k)] = targets[k].second;
     }
-
-    std::vector<bool> attached(parts.count, false), connected(parts.count, false);
-    const auto mark = [&](std::vector<bool>& flags, const std::vector<int>& vertices) {
-      for (const int v : vertices)
-        if (parts.part[v] >= 0) flags[parts.part[v]] = true;
-    };
-    mark(attached, handles.attaching);
-    if (params.method != Method::AttachOnly) {
-      mark(attached, handles.back);
-      mark(connected, handles.connection);
-    }
-    relief.parts = {parts.count, 0, 0, static_cast<int>(anchors.size())};
-    for (int p = 0; p < parts.count; ++p) {
-      if (attached[p]) ++relief.parts.attached;
-      else if (connected[p]) ++relief.parts.connected;
-    }
   });
+  summarize_parts();
+}
+
+// Per part of the input: attached when it has a back handle or attaching point of its own,
+// connected when its piece of the welded surface is held through connection handles or shared
+// vertices, fallback when only an anchor holds that piece.
+void ReliefSolver::State::summarize_parts() {
+  std::vector<bool> attached(input_part_count, false), reached(parts.count, false), anchored(parts.count, false);
+  const auto mark_attached = [&](const std::vector<int>& vertices) {
+    for (const int v : vertices)
+      if (input_parts.part[v] >= 0) attached[input_parts.part[v]] = true;
+  };
+  mark_attached(handles.attaching);
+  if (params.method != Method::AttachOnly) mark_attached(handles.back);
+  for (const int v : anchors) anchored[parts.part[v]] = true;
+  for (const int v : constrained)
+    if (parts.part[v] >= 0 && !anchored[parts.part[v]]) reached[parts.part[v]] = true;
+
+  std::vector<int> piece_of(input_part_count, -1);
+  for (size_t v = 0; v < input_parts.part.size(); ++v)
+    if (input_parts.part[v] >= 0) piece_of[input_parts.part[v]] = parts.part[v];
+  relief.parts = {input_part_count, 0, 0, 0};
+  for (int p = 0; p < input_part_count; ++p) {
+    if (attached[p]) ++relief.parts.attached;
+    else if (piece_of[p] >= 0 && reached[piece_of[p]]) ++relief.parts.connected;
+    else ++relief.parts.fallback;
+  }
 }
 
 void ReliefSolver::State::enhance() {
   const double beta = resolved_beta(params.enhance, params.locate.alpha);
   relief.beta = beta;
   const Vertices& compressed = location.positions;
-  const Vertices enhanced = enhanced_normals(vertex_normals(compressed, mesh.faces, face_sign), adjacency, beta,
+  const Vertices enhanced = enhanced_normals(vertex_normals(compressed, faces(), face_sign), adjacency, beta,
                                              params.enhance.smoothing_iterations);
-  divergence = corner_divergence(normalized, mesh.faces,
-                                 target_corner_depths(compressed, mesh.faces, enhanced, face_sign));
+  divergence =
+      corner_divergence(normalized, faces(), target_corner_depths(compressed, faces(), enhanced, face_sign));
 }
 
 const ConstrainedSystem& ReliefSolver::State::system_fixing(const std::vector<int>& fixed_set) {
@@ -263,8 +309,8 @@ const ConstrainedSystem& ReliefSolver::State::system_fixing(const std::vector<in
 
 void ReliefSolver::State::solve() {
   if (system.size() == 0) {
-    stiffness = cotangent_stiffness(normalized, mesh.faces);
-    mass = lumped_mass(normalized, mesh.faces);
+    stiffness = cotangent_stiffness(normalized, faces());
+    mass = lumped_mass(normalized, faces());
     system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass);
   }
   const Eigen::VectorXd rhs =
@@ -305,29 +351,44 @@ void ReliefSolver::State::solve() {
 void ReliefSolver::State::measure() {
   Vertices relief_normalized = normalized;
   relief_normalized.col(2) = relief_depth;
-  const QualityInputs inputs{reference, relief_normalized, mesh.faces, location.visibility.from_front,
+  const QualityInputs inputs{reference, relief_normalized, faces(), location.visibility.from_front,
                              face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
   relief.quality = measure_quality(inputs);
+  relief.quality.connection_stretch = connection_stretch(relief_normalized, connection_pairs, epsilon);
   if (solves()) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, fixed);
 }
 
+std::vector<int> ReliefSolver::State::to_input(const std::vector<int>& surface_vertices) const {
+  std::vector<int> input;
+  input.reserve(surface_vertices.size());
+  for (const int v : surface_vertices) input.push_back(weld.first[v]);
+  return sorted_unique(input);
+}
+
 void ReliefSolver::State::finish() {
-  Vertices relief_normalized = normalized;
-  relief_normalized.col(2) = relief_depth;
+  // Back to the input's vertices: each takes the depth of its position on the surface.
+  Vertices relief_normalized = to_normalized(frame, mesh.vertices);
+  Vertices input_reference = relief_normalized;
+  for (Eigen::Index v = 0; v < relief_normalized.rows(); ++v) {
+    const int w = weld.representative[v];
+    relief_normalized(v, 2) = relief_depth[w];
+    input_reference(v, 2) = reference(w, 2);
+  }
   relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
-  relief.depth = relief_depth / frame.scale;
-  relief.reference = reference / frame.scale;
-  relief.handles = handles;
-  relief.anchors = anchors;
-  relief.guards = guards;
+  relief.depth = relief_normalized.col(2) / frame.scale;
+  relief.reference = input_reference / frame.scale;
+  relief.handles = {to_input(handles.back), to_input(handles.attaching), to_input(handles.connection)};
+  relief.anchors = to_input(anchors);
+  relief.guards = to_input(guards);
   relief.params = params;
   relief.epsilon = epsilon / frame.scale;
   if (!solves()) relief.beta = resolved_beta(params.enhance, params.locate.alpha);
   relief.input.vertices = static_cast<int>(mesh.vertices.rows());
   relief.input.faces = static_cast<int>(mesh.faces.rows());
-  relief.input.parts = parts.count;
+  relief.input.parts = input_part_count;
+  relief.input.welded_vertices = weld.merged;
   relief.input.depth_extent = (normalized.col(2).maxCoeff() - normalized.col(2).minCoeff()) / frame.scale;
-  if (relief.parts.total == 0) relief.parts.total = parts.count;
+  if (relief.parts.total == 0) relief.parts.total = input_part_count;
   relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
 

@@ -84,4 +84,10 @@ double cusp_share(const SparseMatrix& stiffness, const Eigen::VectorXd& divergen
   return on_fixed / total;
 }
 
+double connection_stretch(const Vertices& relief, const std::vector<std::pair<int, int>>& pairs, double epsilon) {
+  double farthest = 0.0;
+  for (const auto& [v, w] : pairs) farthest = std::max(farthest, (relief.row(v) - relief.row(w)).norm());
+  return epsilon > 0.0 ? farthest / epsilon : 0.0;
+}
+
 }  // namespace rilievo

@@ -32,4 +32,8 @@ std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& 
 double cusp_share(const SparseMatrix& stiffness, const Eigen::VectorXd& divergence, const Eigen::VectorXd& depth,
                   const std::vector<int>& fixed);
 
+// The largest distance, in units of ε, between the two vertices of a pair of parts that were
+// within ε of each other in the input: above 1, the relief pulled touching parts apart.
+double connection_stretch(const Vertices& relief, const std::vector<std::pair<int, int>>& pairs, double epsilon);
+
 }  // namespace rilievo

@@ -36,6 +36,7 @@ nlohmann::json report_json(const Relief& relief) {
        {{"vertices", relief.input.vertices},
         {"faces", relief.input.faces},
         {"parts", relief.input.parts},
+        {"welded_vertices", relief.input.welded_vertices},
         {"depth_extent", relief.input.depth_extent}}},
       {"parts",
        {{"total", relief.parts.total},
@@ -51,7 +52,8 @@ nlohmann::json report_json(const Relief& relief) {
         {"front_visible_kept", relief.quality.front_visible_kept},
         {"front_cut", relief.quality.front_cut},
         {"depth_ratio", relief.quality.depth_ratio},
-        {"cusp_share", relief.quality.cusp_share}}},
+        {"cusp_share", relief.quality.cusp_share},
+        {"connection_stretch", relief.quality.connection_stretch}}},
       {"seconds", seconds},
   };
 }

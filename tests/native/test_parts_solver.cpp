@@ -89,6 +89,22 @@ TouchingSpheres touching_spheres(double gap) {
   return scene;
 }
 
+// The connection handles of the pairs, and a check that each partner is the nearest vertex
+// of another part within ε.
+std::vector<int> handles_of(const std::vector<std::pair<int, int>>& pairs, const Vertices& positions,
+                            const PartLabels& parts, double epsilon) {
+  std::vector<int> handles;
+  for (const auto& [v, w] : pairs) {
+    EXPECT_NE(parts.part[v], parts.part[w]);
+    const double distance = (positions.row(v) - positions.row(w)).norm();
+    EXPECT_LE(distance, epsilon);
+    for (Eigen::Index u = 0; u < positions.rows(); ++u)
+      if (parts.part[u] != parts.part[v]) EXPECT_GE((positions.row(v) - positions.row(u)).norm(), distance - 1e-15);
+    handles.push_back(v);
+  }
+  return handles;
+}
+
 TEST(StageParts, ConnectionHandlesOnlyNearTheContact) {
   const TouchingSpheres scene = touching_spheres(0.0);
   const Vertices& positions = scene.mesh.vertices;
@@ -96,7 +112,7 @@ TEST(StageParts, ConnectionHandlesOnlyNearTheContact) {
   const PartLabels parts = parts_of(scene.mesh);
   ASSERT_EQ(parts.count, 2);
   const double epsilon = mean_edge_length(positions, scene.mesh.faces);
-  const std::vector<int> handles = connection_handles(positions, parts, epsilon);
+  const std::vector<int> handles = handles_of(connection_handles(positions, parts, epsilon), positions, parts, epsilon);
 
   // A point of one sphere at angle φ from the contact lies sqrt(5 − 4 cos φ) − 1 from the other
   // sphere, which is at most ε only for cos φ ≥ (5 − (1 + ε)²) / 4: a cap of chord 2·sin(φ/2).
@@ -124,7 +140,8 @@ TEST(StageParts, ConnectionHandlesMatchBruteForceOnFigure) {
   const PartLabels parts = parts_of(figure);
   for (const double scale : {0.5, 1.0, 2.0}) {
     const double epsilon = scale * mean_edge_length(figure.vertices, figure.faces);
-    const std::vector<int> handles = connection_handles(figure.vertices, parts, epsilon);
+    const std::vector<int> handles =
+        handles_of(connection_handles(figure.vertices, parts, epsilon), figure.vertices, parts, epsilon);
     EXPECT_FALSE(handles.empty());
     EXPECT_EQ(handles, close_to_other_parts(figure.vertices, parts, epsilon)) << "epsilon " << epsilon;
   }

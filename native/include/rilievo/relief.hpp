@@ -21,12 +21,14 @@ struct Quality {
   double front_cut = 0.0;           // share of front-visible vertices behind the plane
   double depth_ratio = 0.0;         // relief depth / input depth extent
   double cusp_share = 0.0;          // share of the Laplacian residual sitting on handles
+  double connection_stretch = 0.0;  // farthest apart a pair of touching parts ends, in ε
 };
 
 struct InputSummary {
   int vertices = 0;
   int faces = 0;
   int parts = 0;
+  int welded_vertices = 0;    // vertices at the position of an earlier one, joined for the solve
   double depth_extent = 0.0;  // along the view, input units
 };
 
