@@ -7,6 +7,7 @@ target_include_directories(rilievo_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/sr
 target_link_libraries(rilievo_tests PRIVATE rilievo_core GTest::gtest_main rilievo_cholmod)
 target_compile_definitions(rilievo_tests PRIVATE
   RILIEVO_CLI="$<TARGET_FILE:rilievo>"
-  RILIEVO_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
+  RILIEVO_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
+  RILIEVO_SHARED_VIEWS="${CMAKE_CURRENT_SOURCE_DIR}/data/shared_views.json")
 add_dependencies(rilievo_tests rilievo)
 gtest_discover_tests(rilievo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -57,6 +57,12 @@ int main(int argc, char** argv) {
   app.add_option("--epsilon", epsilon, "connection distance between parts, input units (default: mean edge)");
   app.add_option("--smoothing", params.enhance.smoothing_iterations,
                  "Laplacian filtering passes for the smoothed normals of the enhancement")->default_val(10);
+  app.add_option("--detail-limit", params.enhance.detail_limit,
+                 "enhanced detail angle at most this times the model's own; 0 = no limit (paper)")
+      ->default_val(1.0);
+  app.add_option("--gradient-weight", params.solve.gradient_weight,
+                 "first-order term that holds the large-scale shape; 0 = pure bi-Laplacian (paper)")
+      ->default_val(300.0);
   app.add_flag("--no-connect", no_connect, "do not join separate parts with connection handles");
   app.add_option("--method", method_text, "paper, compress, laplacian or attach-only")->default_str("paper");
   app.add_option("--handles", handles_path, "JSON with handle sets (a report or its 'handles') to use as given");

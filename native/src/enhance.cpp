@@ -7,12 +7,11 @@
 
 namespace rilievo {
 
-Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
-                          int smoothing_iterations) {
+Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, int iterations) {
   const Eigen::Index n = normals.rows();
   Vertices smoothed = normals;
   Vertices next(n, 3);
-  for (int pass = 0; pass < smoothing_iterations; ++pass) {
+  for (int pass = 0; pass < iterations; ++pass) {
     for (Eigen::Index v = 0; v < n; ++v) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
@@ -25,16 +24,32 @@ Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, d
     }
     smoothed.swap(next);
   }
+  return smoothed;
+}
 
+Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations) {
+  const Vertices smoothed = smoothed_normals(normals, adjacency, iterations);
+  Eigen::VectorXd angles(normals.rows());
+  for (Eigen::Index v = 0; v < normals.rows(); ++v)
+    angles[v] = std::atan2(Eigen::Vector3d(smoothed.row(v)).cross(Eigen::Vector3d(normals.row(v))).norm(),
+                           smoothed.row(v).dot(normals.row(v)));
+  return angles;
+}
+
+Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
+                          int smoothing_iterations, const Eigen::VectorXd& limit) {
+  const Vertices smoothed = smoothed_normals(normals, adjacency, smoothing_iterations);
   Vertices enhanced = normals;
-  for (Eigen::Index v = 0; v < n; ++v) {
+  for (Eigen::Index v = 0; v < normals.rows(); ++v) {
     if (normals(v, 2) <= 0.0) continue;  // only normals that face the viewer carry visible detail
     const Eigen::Vector3d base = smoothed.row(v), detail = normals.row(v);
     const Eigen::Vector3d axis = base.cross(detail);
     const double sine = axis.norm();
     if (sine < 1e-12) continue;
     const double angle = std::atan2(sine, base.dot(detail));
-    enhanced.row(v) = Eigen::AngleAxisd(beta * angle, axis / sine) * base;
+    double rotation = beta * angle;
+    if (limit.size() > 0) rotation = std::min(rotation, std::max(angle, limit[v]));
+    enhanced.row(v) = Eigen::AngleAxisd(rotation, axis / sine) * base;
   }
   return enhanced;
 }

@@ -13,9 +13,17 @@
 
 namespace rilievo {
 
-// Enhanced unit vertex normals n'.
+// Laplacian filtering of unit vertex normals: each pass blends a normal halfway towards the
+// mean of its neighbours'.
+Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, int iterations);
+
+// Angle between each normal and its smoothed version: the detail a surface carries.
+Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations);
+
+// Enhanced unit vertex normals n'. When `limit` is not empty, vertex v's enhanced detail angle
+// is at most max(its compressed detail angle, limit[v]).
 Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
-                          int smoothing_iterations);
+                          int smoothing_iterations, const Eigen::VectorXd& limit = {});
 
 // Target corner depths of every face after rotating it onto its target normal.
 FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,

@@ -31,7 +31,9 @@ void validate_params(const ReliefParams& p) {
     require(std::isfinite(*p.enhance.beta) && *p.enhance.beta >= 0.0 && *p.enhance.beta <= 10.0,
             "beta must be in [0, 10] or auto");
   require(p.enhance.smoothing_iterations >= 0, "smoothing iterations must be >= 0");
+  require(std::isfinite(p.enhance.detail_limit) && p.enhance.detail_limit >= 0.0, "detail limit must be >= 0");
   require(p.solve.max_guard_rounds >= 0, "guard rounds must be >= 0");
+  require(std::isfinite(p.solve.gradient_weight) && p.solve.gradient_weight >= 0.0, "gradient weight must be >= 0");
 }
 
 double resolved_beta(const EnhanceParams& enhance, double alpha) {

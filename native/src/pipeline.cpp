@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <list>
 #include <set>
 #include <stdexcept>
@@ -121,6 +122,7 @@ struct ReliefSolver::State {
   const Faces& faces() const { return weld.surface.faces; }
   std::vector<int> to_input(const std::vector<int>& surface_vertices) const;
   void summarize_parts();
+  void lift_clusters(std::vector<std::pair<int, double>>& targets) const;
   Eigen::VectorXd relief_depth;  // normalized
 };
 
@@ -242,7 +244,10 @@ void ReliefSolver::State::set_targets() {
     // Vertices on no face take no part in the surface: they stay where the location put them.
     for (size_t v = 0; v < parts.part.size(); ++v)
       if (parts.part[v] < 0 && !is_constrained[v]) targets.emplace_back(static_cast<int>(v), compressed(v, 2));
-    // Nothing the viewer sees may be sent behind the plane, not even by a handle's target.
+    // Nothing the viewer sees may be sent behind the plane, not even by a handle's target. Paired
+    // connection handles are lifted together, by what the deepest visible one of their cluster
+    // needs, so touching parts stay touching.
+    lift_clusters(targets);
     for (auto& [v, depth] : targets)
       if (location.visibility.from_front[v]) depth = std::max(depth, 0.0);
 
@@ -283,12 +288,34 @@ void ReliefSolver::State::summarize_parts() {
   }
 }
 
+void ReliefSolver::State::lift_clusters(std::vector<std::pair<int, double>>& targets) const {
+  std::vector<int> slot(weld.surface.vertices.rows(), -1);  // index in targets of connection handles
+  for (size_t k = 0; k < targets.size(); ++k)
+    if (std::binary_search(handles.connection.begin(), handles.connection.end(), targets[k].first))
+      slot[targets[k].first] = static_cast<int>(k);
+  std::vector<int> cluster(targets.size());
+  for (size_t k = 0; k < cluster.size(); ++k) cluster[k] = static_cast<int>(k);
+  const std::function<int(int)> root = [&](int k) { return cluster[k] == k ? k : cluster[k] = root(cluster[k]); };
+  for (const auto& [v, w] : connection_pairs)
+    if (slot[v] >= 0 && slot[w] >= 0) cluster[root(slot[v])] = root(slot[w]);
+  std::vector<double> lift(targets.size(), 0.0);
+  for (size_t k = 0; k < targets.size(); ++k)
+    if (slot[targets[k].first] >= 0 && location.visibility.from_front[targets[k].first])
+      lift[root(static_cast<int>(k))] = std::max(lift[root(static_cast<int>(k))], -targets[k].second);
+  for (size_t k = 0; k < targets.size(); ++k)
+    if (slot[targets[k].first] >= 0) targets[k].second += lift[root(static_cast<int>(k))];
+}
+
 void ReliefSolver::State::enhance() {
   const double beta = resolved_beta(params.enhance, params.locate.alpha);
   relief.beta = beta;
   const Vertices& compressed = location.positions;
-  const Vertices enhanced = enhanced_normals(vertex_normals(compressed, faces(), face_sign), adjacency, beta,
-                                             params.enhance.smoothing_iterations);
+  const int passes = params.enhance.smoothing_iterations;
+  Eigen::VectorXd limit;
+  if (params.enhance.detail_limit > 0.0)
+    limit = params.enhance.detail_limit * detail_angles(vertex_normals(normalized, faces(), face_sign), adjacency, passes);
+  const Vertices enhanced =
+      enhanced_normals(vertex_normals(compressed, faces(), face_sign), adjacency, beta, passes, limit);
   divergence =
       corner_divergence(normalized, faces(), target_corner_depths(compressed, faces(), enhanced, face_sign));
 }
@@ -311,10 +338,12 @@ void ReliefSolver::State::solve() {
   if (system.size() == 0) {
     stiffness = cotangent_stiffness(normalized, faces());
     mass = lumped_mass(normalized, faces());
-    system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass);
+    system = params.method == Method::Laplacian ? stiffness
+                                                : bilaplacian(stiffness, mass, params.solve.gradient_weight);
   }
-  const Eigen::VectorXd rhs =
-      params.method == Method::Laplacian ? divergence : Eigen::VectorXd(stiffness * (divergence.cwiseQuotient(mass)));
+  const Eigen::VectorXd rhs = params.method == Method::Laplacian
+                                  ? divergence
+                                  : bilaplacian_rhs(stiffness, mass, divergence, params.solve.gradient_weight);
 
   // Active set: front-visible vertices that the solve pulls behind the plane are pinned onto
   // it, and the system is solved again, until none is left or the rounds run out. Every solve
@@ -351,7 +380,9 @@ void ReliefSolver::State::solve() {
 void ReliefSolver::State::measure() {
   Vertices relief_normalized = normalized;
   relief_normalized.col(2) = relief_depth;
-  const QualityInputs inputs{reference, relief_normalized, faces(), location.visibility.from_front,
+  // The compress baseline flattens what lies behind the plane onto it: that is its cut.
+  const Eigen::VectorXd uncut = solves() ? relief_depth : Eigen::VectorXd(location.positions.col(2));
+  const QualityInputs inputs{reference, relief_normalized, uncut, faces(), location.visibility.from_front,
                              face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
   relief.quality = measure_quality(inputs);
   relief.quality.connection_stretch = connection_stretch(relief_normalized, connection_pairs, epsilon);

@@ -45,7 +45,7 @@ Quality measure_quality(const QualityInputs& in) {
     const double cosine = std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0);
     angle_sum += std::acos(cosine);
     kept += relief_visibility.from_front[v];
-    cut += in.relief(v, 2) < cut_depth;
+    cut += in.uncut_depth[v] < cut_depth;
   }
   if (visible > 0) {
     quality.mna_deg = angle_sum / visible * 180.0 / M_PI;

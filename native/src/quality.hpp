@@ -12,6 +12,7 @@ namespace rilievo {
 struct QualityInputs {
   const Vertices& reference;  // input after rotation and translation, before compression
   const Vertices& relief;
+  const Eigen::VectorXd& uncut_depth;  // depth before a cut at the plane (the compress baseline's)
   const Faces& faces;
   const std::vector<std::uint8_t>& front_visible;  // of the reference
   const std::vector<double>& face_sign;

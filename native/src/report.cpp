@@ -22,7 +22,9 @@ nlohmann::json report_json(const Relief& relief) {
       {"epsilon", relief.epsilon},
       {"connect", p.connect.enabled},
       {"smoothing_iterations", p.enhance.smoothing_iterations},
+      {"detail_limit", p.enhance.detail_limit},
       {"max_guard_rounds", p.solve.max_guard_rounds},
+      {"gradient_weight", p.solve.gradient_weight},
       {"frame", p.output_frame == OutputFrame::Relief ? "relief" : "input"},
   };
   if (p.frame.up) params["up"] = {p.frame.up->x(), p.frame.up->y(), p.frame.up->z()};

@@ -49,9 +49,14 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen
   return x;
 }
 
-SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass) {
+SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {
   const SparseMatrix scaled = mass.cwiseInverse().asDiagonal() * stiffness;
-  return SparseMatrix(stiffness * scaled);
+  return SparseMatrix(stiffness * scaled + gradient_weight * stiffness);
+}
+
+Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,
+                                const Eigen::VectorXd& divergence, double gradient_weight) {
+  return stiffness * divergence.cwiseQuotient(mass) + gradient_weight * divergence;
 }
 
 }  // namespace rilievo

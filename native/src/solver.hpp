@@ -27,7 +27,10 @@ class ConstrainedSystem {
 };
 
 // The bi-Laplacian of the paper's eq. 3.7 with L = M⁻¹K, minimizing ‖L·d − M⁻¹·div g‖ in the
-// mass norm: K·M⁻¹·K · d = K·M⁻¹ · div g.
-SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass);
+// mass norm, plus λ times the first-order energy ‖∇d − g‖²:
+// (K·M⁻¹·K + λ·K) · d = K·M⁻¹ · div g + λ · div g.
+SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight);
+Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,
+                                const Eigen::VectorXd& divergence, double gradient_weight);
 
 }  // namespace rilievo

@@ -242,8 +242,9 @@ struct FlatSystem {
 FlatSystem flat_bilaplacian(int cells, int rings) {
   FlatSystem flat;
   flat.mesh = shapes::height_field(cells, [](double, double) { return 0.0; });
+  // Both terms, so the reproduction below holds for the system the pipeline solves.
   flat.system = bilaplacian(cotangent_stiffness(flat.mesh.vertices, flat.mesh.faces),
-                            lumped_mass(flat.mesh.vertices, flat.mesh.faces));
+                            lumped_mass(flat.mesh.vertices, flat.mesh.faces), 300.0);
   const int side = cells + 1;
   for (int j = 0; j < side; ++j)
     for (int i = 0; i < side; ++i)

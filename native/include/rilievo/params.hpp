@@ -43,6 +43,10 @@ struct ConnectParams {
 struct EnhanceParams {
   std::optional<double> beta;    // angle scale; empty = auto (1.0 when α > 0.6, else 2.0)
   int smoothing_iterations = 10;  // Laplacian filtering passes that give the smoothed normals n°
+  // The enhanced detail angle never exceeds this many times the model's own detail angle
+  // (its normal against its smoothed normal, before compression): β recovers what compression
+  // flattened without inventing more. 0 lifts the limit (the paper's formula as written).
+  double detail_limit = 1.0;
 };
 
 enum class Method { Paper, Compress, Laplacian, AttachOnly };
@@ -50,6 +54,11 @@ enum class Method { Paper, Compress, Laplacian, AttachOnly };
 // Stage 7: attachment solve [3.4].
 struct SolveParams {
   int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane
+  // λ of ‖L·d − M⁻¹·div g‖²_M + λ·‖∇d − g‖²: a first-order term that holds the shape's large
+  // scale (above about 2π/√λ normalized units), where the bi-Laplacian alone lets inconsistent
+  // target gradients drift; below that scale the bi-Laplacian rules and handles stay cusp-free.
+  // 0 is the paper's pure bi-Laplacian. Not used by the `laplacian` baseline.
+  double gradient_weight = 300.0;
 };
 
 enum class OutputFrame { Relief, Input };

@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""Quality table: the method and every baseline on a set of meshes, at alpha = 0.7 and 0.35.
+
+Drives the rilievo CLI (one process per run, reports read back as JSON) and writes a Markdown
+table with the paper's Table 1 as reference rows, then checks what the method must show
+against the baselines. Standard library only.
+
+    tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out table.md
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+METHODS = ["paper", "compress", "laplacian", "attach-only"]
+ALPHAS = [0.7, 0.35]
+# The paper's Table 1 (its own model, which we do not have): mNA and normal-map PSNR.
+PAPER_ROWS = [
+    ("paper, Table 1: [1] Fig. 15(b)", "no compression", 11.35, 29.65),
+    ("paper, Table 1: ours Fig. 15(c)", 0.7, 10.94, 30.00),
+    ("paper, Table 1: [1] Fig. 15(d)", 0.5, 25.10, 25.32),
+    ("paper, Table 1: ours Fig. 15(e)", 0.35, 22.29, 26.04),
+]
+GENERATED = {"figure": [0, 0, -1], "skeleton": [0, 0, -1], "blob": [0, 0, -1]}
+
+
+def run_one(cli, mesh, view, method, alpha, workdir):
+    tag = f"{os.path.basename(mesh)}-{method}-{alpha}".replace("/", "_")
+    report = os.path.join(workdir, tag + ".json")
+    output = os.path.join(workdir, tag + ".ply")
+    command = [cli, mesh, output, "--quiet", "--report", report, "--method", method,
+               "--alpha", str(alpha), "--t", "0.7", "--view", *map(str, view)]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed: {done.stderr.strip()}")
+    with open(report) as file:
+        data = json.load(file)
+    os.remove(report)
+    os.remove(output)
+    return data
+
+
+def collect(cli, meshes, jobs, workdir):
+    """meshes: list of (name, path, view, kind) -> dict (name, method, alpha) -> report."""
+    futures = {}
+    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+        for name, path, view, kind in meshes:
+            for method in METHODS:
+                for alpha in ALPHAS:
+                    futures[pool.submit(run_one, cli, path, view, method, alpha, workdir)] = (name, method, alpha)
+        return {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
+
+
+def table(meshes, results):
+    lines = ["| mesh | vertices | parts | α | method | mNA (°) | PSNR (dB) | front visible kept | front cut "
+             "| depth ratio | attaching | connection stretch (ε) | seconds |",
+             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, _, _, _ in meshes:
+        for alpha in ALPHAS:
+            for method in METHODS:
+                r = results[(name, method, alpha)]
+                q = r["quality"]
+                lines.append(
+                    f"| {name} | {r['input']['vertices']} | {r['input']['parts']} | {alpha} | {method} "
+                    f"| {q['mna_deg']:.2f} | {q['normal_psnr_db']:.2f} | {q['front_visible_kept']:.4f} "
+                    f"| {q['front_cut']:.4f} | {q['depth_ratio']:.3f} | {len(r['handles']['attaching'])} "
+                    f"| {q['connection_stretch']:.2f} | {r['seconds']['total']:.2f} |")
+    for label, alpha, mna, psnr in PAPER_ROWS:
+        lines.append(f"| {label} | 23k | | {alpha} | | {mna:.2f} | {psnr:.2f} | | | | | | |")
+    return "\n".join(lines) + "\n"
+
+
+def checks(meshes, results):
+    """What the method must show against the baselines; returns (passed, failed) lines."""
+    passed, failed = [], []
+
+    def check(ok, text):
+        (passed if ok else failed).append(("ok    " if ok else "LOSES ") + text)
+
+    for name, _, _, kind in meshes:
+        paper = {a: results[(name, "paper", a)]["quality"] for a in ALPHAS}
+        attach = {a: results[(name, "attach-only", a)]["quality"] for a in ALPHAS}
+        compress = {a: results[(name, "compress", a)]["quality"] for a in ALPHAS}
+        for a in ALPHAS:
+            check(paper[a]["front_visible_kept"] >= attach[a]["front_visible_kept"],
+                  f"{name} α={a}: front_visible_kept {paper[a]['front_visible_kept']:.4f} >= attach-only "
+                  f"{attach[a]['front_visible_kept']:.4f}")
+            if compress[a]["front_cut"] > 0:
+                check(paper[a]["front_cut"] == 0,
+                      f"{name} α={a}: front_cut 0 where compress cuts {compress[a]['front_cut']:.4f}")
+        gap = paper[0.35]["mna_deg"] - compress[0.35]["mna_deg"]
+        attaching = len(results[(name, "paper", 0.35)]["handles"]["attaching"])
+        check(gap <= 2.0, f"{name} α=0.35: mNA {paper[0.35]['mna_deg']:.2f} within 2° of compress "
+                          f"{compress[0.35]['mna_deg']:.2f} ({gap:+.2f}°, {attaching} attaching points)")
+    return passed, failed
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cli", required=True, help="the rilievo executable")
+    parser.add_argument("--shapes", help="the rilievo_shapes executable: adds the generated samples")
+    parser.add_argument("--meshes", default=os.path.join(HERE, "..", "..", "..", "shared", "meshes"))
+    parser.add_argument("--views", default=os.path.join(HERE, "..", "data", "shared_views.json"))
+    parser.add_argument("--only", nargs="*", help="mesh file names to keep")
+    parser.add_argument("--out", help="write the Markdown here (default: stdout)")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--strict", action="store_true", help="exit 1 when a check loses")
+    args = parser.parse_args()
+
+    with open(args.views) as file:
+        views = json.load(file)
+    with tempfile.TemporaryDirectory() as workdir:
+        meshes = []
+        if args.shapes:
+            for shape, view in GENERATED.items():
+                path = os.path.join(workdir, shape + ".obj")
+                subprocess.run([args.shapes, shape, path, "--subdivisions", "3"], check=True, capture_output=True)
+                meshes.append((shape + " (generated)", path, view, "generated"))
+        if os.path.isdir(args.meshes):
+            for kind in ("single_part", "multi_part"):
+                for file_name, view in views[kind].items():
+                    if args.only and file_name not in args.only:
+                        continue
+                    path = os.path.join(args.meshes, file_name)
+                    if os.path.exists(path):
+                        meshes.append((file_name, path, view, kind))
+        else:
+            print(f"quality_table: {args.meshes} absent; only generated meshes", file=sys.stderr)
+        if not meshes:
+            print("quality_table: no meshes to evaluate", file=sys.stderr)
+            return 2
+        results = collect(args.cli, meshes, args.jobs, workdir)
+
+    markdown = table(meshes, results)
+    passed, failed = checks(meshes, results)
+    markdown += "\n" + "\n".join(f"- {line}" for line in passed + failed) + "\n"
+    if args.out:
+        with open(args.out, "w") as file:
+            file.write(markdown)
+    else:
+        sys.stdout.write(markdown)
+    print(f"quality_table: {len(passed)} checks passed, {len(failed)} lose", file=sys.stderr)
+    return 1 if args.strict and failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

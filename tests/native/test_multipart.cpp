@@ -1,0 +1,150 @@
+// Models of separate parts (paper 3.3): touching parts stay touching, nothing the viewer sees is
+// cut, and without connection handles the parts come apart (Fig. 2(c)).
+#include "relief_checks.hpp"
+
+#include <rilievo/mesh_io.hpp>
+#include <rilievo/shapes.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace rilievo {
+namespace {
+
+// Pairs of touching parts end at most this much farther apart than ε: the relief may not pull
+// what touched apart, only press it closer (depth is compressed).
+constexpr double stretch_tolerance = 1.05;
+
+ReliefParams at_alpha(double alpha, bool connect = true) {
+  ReliefParams params;
+  params.locate.alpha = alpha;
+  params.connect.enabled = connect;
+  return params;
+}
+
+void expect_parts_kept_together(const Mesh& mesh, const Relief& relief) {
+  testing::expect_relief_invariants(mesh, relief);
+  EXPECT_LE(relief.quality.connection_stretch, stretch_tolerance);
+  EXPECT_GT(relief.quality.connection_stretch, 0.0);  // there are pairs to measure
+  EXPECT_EQ(relief.parts.attached + relief.parts.connected + relief.parts.fallback, relief.parts.total);
+  EXPECT_FALSE(relief.handles.connection.empty());
+}
+
+TEST(MultiPart, FigureOfSeparatePartsStaysTogether) {
+  const Mesh figure = shapes::figure(3);
+  for (const double alpha : {0.7, 0.35}) {
+    SCOPED_TRACE(alpha);
+    const Relief relief = make_relief(figure, at_alpha(alpha));
+    EXPECT_EQ(relief.input.parts, 8);
+    expect_parts_kept_together(figure, relief);
+    EXPECT_EQ(relief.parts.fallback, 0);  // every part is reached through its neighbours
+  }
+}
+
+TEST(MultiPart, SkeletonOfManyBonesKeepsItsArrangement) {
+  // Fig. 13: separate bones, each touching its neighbours, keep their relative positions.
+  const Mesh skeleton = shapes::skeleton(3);
+  for (const double alpha : {0.7, 0.35}) {
+    SCOPED_TRACE(alpha);
+    const Relief relief = make_relief(skeleton, at_alpha(alpha));
+    EXPECT_EQ(relief.input.parts, 23);
+    expect_parts_kept_together(skeleton, relief);
+    EXPECT_GE(relief.quality.front_visible_kept, 0.999);
+  }
+}
+
+TEST(MultiPart, WithoutConnectionHandlesPartsComeApart) {
+  for (const Mesh& mesh : {shapes::figure(3), shapes::skeleton(3)}) {
+    const Relief joined = make_relief(mesh, at_alpha(0.7));
+    const Relief apart = make_relief(mesh, at_alpha(0.7, false));
+    EXPECT_TRUE(apart.handles.connection.empty());
+    EXPECT_GT(apart.quality.connection_stretch, stretch_tolerance);  // touching parts pulled apart
+    EXPECT_GT(apart.quality.connection_stretch, joined.quality.connection_stretch + 0.2);
+    EXPECT_EQ(apart.parts.connected, 0);
+  }
+}
+
+TEST(MultiPart, CoincidentSeamsAreNeighbours) {
+  // Two halves of a sphere stored apart, their seam vertices repeated: welded for the solve,
+  // they must come out as one closed surface, seam vertices at equal depths.
+  Mesh sphere = shapes::icosphere(3);
+  std::vector<Eigen::Vector3i> upper, lower;
+  for (Eigen::Index f = 0; f < sphere.faces.rows(); ++f) {
+    const double y = (sphere.vertices.row(sphere.faces(f, 0)) + sphere.vertices.row(sphere.faces(f, 1)) +
+                      sphere.vertices.row(sphere.faces(f, 2)))(1);
+    (y >= 0 ? upper : lower).push_back(sphere.faces.row(f));
+  }
+  Mesh split;
+  const Eigen::Index n = sphere.vertices.rows();
+  split.vertices.resize(2 * n, 3);
+  split.vertices << sphere.vertices, sphere.vertices;  // the lower half uses the copies
+  split.faces.resize(static_cast<Eigen::Index>(upper.size() + lower.size()), 3);
+  Eigen::Index f = 0;
+  for (const auto& face : upper) split.faces.row(f++) = face;
+  for (const auto& face : lower) split.faces.row(f++) = face.array() + static_cast<int>(n);
+
+  const Relief relief = make_relief(split, ReliefParams{});
+  EXPECT_EQ(relief.input.parts, 2);
+  EXPECT_EQ(relief.input.welded_vertices, n);
+  for (Eigen::Index v = 0; v < n; ++v) EXPECT_EQ(relief.depth[v], relief.depth[v + n]) << v;
+}
+
+TEST(MultiPart, NothingCutWhereCompressionCutsAThinFin) {
+  // A thin fin beside the body and behind the reference point: seen from the front and from the
+  // back alike, so compression cuts it away; the method must keep it.
+  const Mesh scene = shapes::merge({shapes::ellipsoid(3, {0.5, 0.7, 0.4}, {0, 0, 0}),
+                                    shapes::ellipsoid(3, {0.35, 0.5, 0.01}, {0.95, 0.0, -0.3})});
+  ReliefParams compress = at_alpha(0.5);
+  compress.method = Method::Compress;
+  const Relief cut = make_relief(scene, compress);
+  ASSERT_GT(cut.quality.front_cut, 0.05);
+  const Relief kept = make_relief(scene, at_alpha(0.5));
+  EXPECT_EQ(kept.quality.front_cut, 0.0);
+  EXPECT_GE(kept.quality.front_visible_kept, cut.quality.front_visible_kept);
+}
+
+// The multi-part meshes of ../shared/meshes, from the views in tests/data/shared_views.json.
+class SharedMultiPart : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SharedMultiPart, TouchingPartsStayTogetherAndNothingIsCut) {
+  const std::filesystem::path path = std::filesystem::path(RILIEVO_SHARED_MESHES) / GetParam();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path << " not found, test skipped";
+  const nlohmann::json views = nlohmann::json::parse(std::ifstream(RILIEVO_SHARED_VIEWS));
+  const auto view = views["multi_part"][GetParam()].get<std::vector<double>>();
+  const Mesh mesh = read_mesh(path.string());
+  for (const double alpha : {0.7, 0.35}) {
+    SCOPED_TRACE(alpha);
+    ReliefParams params = at_alpha(alpha);
+    params.frame.view = {view[0], view[1], view[2]};
+    const Relief joined = make_relief(mesh, params);
+    EXPECT_GT(joined.input.parts, 1);
+    EXPECT_EQ(joined.quality.front_cut, 0.0);
+    EXPECT_LE(joined.quality.connection_stretch, stretch_tolerance);
+    const double diagonal = testing::bounding_diagonal(joined.vertices);
+    for (const int v : joined.handles.attaching) EXPECT_LE(std::abs(joined.vertices(v, 2)), 1e-6 * diagonal);
+
+    params.method = Method::AttachOnly;
+    EXPECT_GE(joined.quality.front_visible_kept, make_relief(mesh, params).quality.front_visible_kept);
+    params.method = Method::Paper;
+    params.connect.enabled = false;
+    // Parts that share vertices stay welded without connection handles (Suzanne's eyes), so
+    // switching them off never helps, and pulls apart whatever only touched.
+    EXPECT_GE(make_relief(mesh, params).quality.connection_stretch, joined.quality.connection_stretch - 0.05);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
+                         ::testing::Values("footbones.ply", "human-neutral-smplx.obj", "spider.obj", "suzanne.obj",
+                                           "teapot.obj", "beetle.obj", "truck.obj", "WusonOBJ.obj"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           std::string name = info.param;
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace rilievo
