@@ -14,6 +14,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(RILIEVO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RILIEVO_BUILD_PYTHON "Build the Python module and the Blender add-on package" ON)
 
 # Every dependency comes from Debian's packages; when one is missing, name the package to install.
 macro(rilievo_require name debian_package)
@@ -45,7 +46,22 @@ add_library(rilievo_cholmod INTERFACE)
 target_include_directories(rilievo_cholmod INTERFACE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(rilievo_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
 
+if(RILIEVO_BUILD_PYTHON)
+  # Blender 3.4 (Debian) and the bpy 4.5 module both run Python 3.11: build for exactly that.
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.11 EXACT QUIET COMPONENTS Interpreter Development.Module)
+  if(NOT Python_FOUND)
+    message(FATAL_ERROR "Rilievo's Python module needs Python 3.11 headers: install them with "
+                        "`apt-get install python3-dev` (or configure with -DRILIEVO_BUILD_PYTHON=OFF).")
+  endif()
+  rilievo_require(pybind11 pybind11-dev CONFIG)
+endif()
+
 add_subdirectory(native)
+if(RILIEVO_BUILD_PYTHON)
+  add_subdirectory(addon)
+endif()
+
 
 if(RILIEVO_BUILD_TESTS)
   rilievo_require(GTest libgtest-dev)

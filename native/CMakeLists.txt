@@ -45,3 +45,9 @@ set_target_properties(rilievo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINA
 add_executable(rilievo_shapes cli/shapes_main.cpp)
 target_link_libraries(rilievo_shapes PRIVATE rilievo_core CLI11::CLI11)
 set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+if(RILIEVO_BUILD_PYTHON)
+  # One thin binding file per area; the module lands inside the add-on package (see addon/).
+  pybind11_add_module(_rilievo python/module.cpp python/bind_relief.cpp)
+  target_link_libraries(_rilievo PRIVATE rilievo_core)
+endif()

@@ -5,5 +5,5 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RILIEVO_BUILD_DIR:-$root/build}
 jobs=${RILIEVO_JOBS:-$(nproc)}
 
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release "$@"
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 "$@"
 cmake --build "$build" -j "$jobs"

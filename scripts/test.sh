@@ -5,7 +5,8 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RILIEVO_BUILD_DIR:-$root/build}
 
 "$root/scripts/deps.sh"
-RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh" -DRILIEVO_BUILD_TESTS=ON
+"$root/scripts/bpy_venv.sh" "$build/venv"
+RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh" -DRILIEVO_BUILD_TESTS=ON -DRILIEVO_BPY_PYTHON="$build/venv/bin/python"
 
 cd "$build"
 ctest --output-on-failure -j "${RILIEVO_JOBS:-$(nproc)}" --timeout 900

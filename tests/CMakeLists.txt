@@ -11,3 +11,22 @@ target_compile_definitions(rilievo_tests PRIVATE
   RILIEVO_SHARED_VIEWS="${CMAKE_CURRENT_SOURCE_DIR}/data/shared_views.json")
 add_dependencies(rilievo_tests rilievo)
 gtest_discover_tests(rilievo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+if(RILIEVO_BUILD_PYTHON)
+  # The add-on in both Blenders, headless. A missing Blender fails these tests: it never skips.
+  find_program(BLENDER_EXECUTABLE blender)
+  if(NOT BLENDER_EXECUTABLE)
+    set(BLENDER_EXECUTABLE blender)
+  endif()
+  set(RILIEVO_BPY_PYTHON "${PROJECT_BINARY_DIR}/venv/bin/python" CACHE FILEPATH
+      "A Python with the bpy 4.5 module (scripts/test.sh makes this venv)")
+  set(RILIEVO_HEADLESS ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_headless.sh)
+  set(RILIEVO_ADDON_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/blender/addon_tests.py)
+  add_test(NAME Blender34.Addon
+           COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE} ${RILIEVO_ADDON_TESTS}
+                   --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --samples ${PROJECT_SOURCE_DIR}/blend_samples)
+  add_test(NAME Bpy45.Addon
+           COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
+                   --package ${PROJECT_BINARY_DIR}/addon --samples ${PROJECT_SOURCE_DIR}/blend_samples)
+  set_tests_properties(Blender34.Addon Bpy45.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+endif()

@@ -406,6 +406,9 @@ void ReliefSolver::State::finish() {
     input_reference(v, 2) = reference(w, 2);
   }
   relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
+  Vertices located = relief_normalized;
+  for (Eigen::Index v = 0; v < located.rows(); ++v) located(v, 2) = location.positions(weld.representative[v], 2);
+  relief.located = from_normalized(frame, located, location.reference_z, params.output_frame);
   relief.depth = relief_normalized.col(2) / frame.scale;
   relief.reference = input_reference / frame.scale;
   relief.handles = {to_input(handles.back), to_input(handles.attaching), to_input(handles.connection)};

@@ -48,6 +48,7 @@ struct Relief {
   Vertices vertices;      // input's vertex order; relief frame (z = 0 plane) or input frame
   Eigen::VectorXd depth;  // height above the plane, input units
   Vertices reference;     // the input in the relief frame before compression, input units
+  Vertices located;       // the initial location (paper 3.1), before any deformation, same frame as `vertices`
   HandleSets handles;
   std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
   std::vector<int> anchors;  // per part without handles, the vertex that fixes its depth

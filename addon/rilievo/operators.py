@@ -1,0 +1,290 @@
+"""Make relief, Find handles, Re-solve from edited handles.
+
+Each reads what it needs from Blender on the main thread, runs the engine (in a worker thread
+with a modal timer in the UI, directly under --background), and only then changes the scene:
+a failure or a cancel leaves the scene as it was.
+"""
+import json
+
+import bpy
+import numpy as np
+from bpy.props import BoolProperty, FloatProperty, IntProperty
+from mathutils import Vector
+
+from . import bridge, core, jobs
+from .props import RilievoSettings
+
+try:
+    from . import _rilievo as engine
+except ImportError as error:  # reported by every operator instead of breaking registration
+    engine = None
+    ENGINE_ERROR = f"Rilievo's engine module could not be loaded: {error}"
+
+
+class Request:
+    """What an operator hands the worker and gets back."""
+
+    def __init__(self, source, vertices, triangles, params):
+        self.source = source
+        self.vertices = vertices
+        self.triangles = triangles
+        self.params = params
+        self.handles = None
+
+    def run(self):
+        return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params)
+
+
+def _overrides(operator):
+    """Operator properties set by the caller win over the scene's settings."""
+    return {name for name in OVERRIDABLE if operator.properties.is_property_set(name)}
+
+
+OVERRIDABLE = ("view_source", "axis", "alpha", "beta", "t", "theta", "vd", "grid", "groups", "connect")
+
+
+class SettingsView:
+    """The scene settings, with the operator's explicitly set properties on top."""
+
+    def __init__(self, settings, operator):
+        self._settings = settings
+        self._operator = operator
+        self._set = _overrides(operator)
+
+    def __getattr__(self, name):
+        if name in self._set:
+            return getattr(self._operator, name)
+        if name == "beta_auto" and "beta" in self._set:
+            return self._operator.beta < 0.0
+        return getattr(self._settings, name)
+
+
+def view_and_up(context, settings, obj):
+    if settings.view_source == "CAMERA":
+        camera = context.scene.camera
+        if camera is None:
+            raise ValueError("the scene has no camera: add one, or take the view from the viewport or an axis")
+        view, up = core.view_from_rotation(np.array(camera.matrix_world.to_3x3()))
+        corners = [obj.matrix_world @ Vector(corner) for corner in obj.bound_box]
+        if core.looks_away(np.array(camera.matrix_world.translation), view, np.array(corners)):
+            raise ValueError(f"the camera '{camera.name}' looks away from '{obj.name}'")
+        return view, up
+    if settings.view_source == "VIEWPORT":
+        region = getattr(context, "region_data", None) or viewport_region(context)
+        if region is None:
+            raise ValueError("no 3D viewport to take the view from")
+        return core.view_from_rotation(np.array(region.view_rotation.to_matrix()))
+    return core.view_from_axis(settings.axis)
+
+
+def viewport_region(context):
+    screen = getattr(context, "screen", None)
+    for area in (screen.areas if screen else []):
+        if area.type == "VIEW_3D":
+            return area.spaces.active.region_3d
+    return None
+
+
+def source_request(context, obj, settings):
+    if obj is None:
+        raise ValueError("no active object: select the model to turn into a relief")
+    if obj.type != "MESH":
+        raise ValueError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh")
+    vertices, triangles = bridge.evaluated_triangles(context, obj)
+    if len(triangles) == 0:
+        raise ValueError(f"'{obj.name}' has no faces")
+    view, up = view_and_up(context, settings, obj)
+    params = core.engine_params(settings)
+    params.update(view=view, up=up)
+    return Request(obj, vertices, triangles, params)
+
+
+class EngineOperator:
+    """The shared life of the three operators: prepare, run (modal or not), apply."""
+
+    _job = None
+    _timer = None
+    _request = None
+
+    def prepare(self, context):
+        raise NotImplementedError
+
+    def apply(self, context, request, result):
+        raise NotImplementedError
+
+    def execute(self, context):
+        if engine is None:
+            self.report({"ERROR"}, ENGINE_ERROR)
+            return {"CANCELLED"}
+        try:
+            request = self.prepare(context)
+            self.apply(context, request, request.run())
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background or engine is None:
+            return self.execute(context)
+        try:
+            self._request = self.prepare(context)
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self._job = jobs.EngineJob(self._request.run)
+        window_manager = context.window_manager
+        self._timer = window_manager.event_timer_add(0.1, window=context.window)
+        window_manager.progress_begin(0, 100)
+        window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._finish(context)
+            self.report({"WARNING"}, "Rilievo: cancelled, nothing changed")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        job = self._job
+        # The engine reports no fraction: the bar creeps towards the end while it works.
+        context.window_manager.progress_update(int(100 * (1.0 - 1.0 / (1.0 + job.elapsed()))))
+        if not job.done:
+            return {"RUNNING_MODAL"}
+        self._finish(context)
+        if job.error is not None:
+            self.report({"ERROR"}, str(job.error))
+            return {"CANCELLED"}
+        try:
+            self.apply(context, self._request, job.result)
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+    def _finish(self, context):
+        window_manager = context.window_manager
+        window_manager.progress_end()
+        if self._timer is not None:
+            window_manager.event_timer_remove(self._timer)
+            self._timer = None
+
+    def remember(self, context, obj, request, result):
+        report = result["report"]
+        obj["rilievo_source"] = request.source.name
+        obj["rilievo_params"] = core.stored(request.params)
+        obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
+        context.scene.rilievo.last_summary = core.stored(core.summary(report))
+        figures = core.summary(report)
+        self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
+                              f"{figures['connection']} connection handles; mNA {figures['mna']:.1f}°, "
+                              f"{figures['seconds']:.2f} s")
+
+
+def parameter_properties(cls):
+    """The scene settings' parameters as operator properties, for scripts to set."""
+    annotations = dict(cls.__dict__.get("__annotations__", {}))
+    annotations["view_source"] = RilievoSettings.__annotations__["view_source"]
+    annotations["axis"] = RilievoSettings.__annotations__["axis"]
+    annotations["alpha"] = FloatProperty(name="Compression α", default=0.4, min=0.01, max=1.0)
+    annotations["beta"] = FloatProperty(name="Detail β", description="Negative: auto", default=-1.0, max=10.0)
+    annotations["t"] = FloatProperty(name="Attach t", default=0.7, min=0.0, max=1.0)
+    annotations["theta"] = FloatProperty(name="Normal θ", default=10.0, min=0.0, max=90.0)
+    annotations["vd"] = FloatProperty(name="Distance v_d", default=0.1, min=0.0, max=1.0)
+    annotations["grid"] = IntProperty(name="Grid N", default=20, min=1, max=1000)
+    annotations["groups"] = IntProperty(name="Groups m", default=10, min=1, max=10000)
+    annotations["connect"] = BoolProperty(name="Connect parts", default=True)
+    cls.__annotations__ = annotations
+    return cls
+
+
+def relief_object(context, request, positions, result, stage):
+    name = f"{request.source.name}_relief"
+    mesh = bridge.new_mesh(name, positions, request.triangles)
+    obj = bpy.data.objects.new(name, mesh)
+    bridge.relief_collection(context.scene).objects.link(obj)
+    bridge.write_groups(obj, result["handles"])
+    obj["rilievo_stage"] = stage
+    return obj
+
+
+@parameter_properties
+class RILIEVO_OT_make_relief(EngineOperator, bpy.types.Operator):
+    """Turn the active mesh into a high relief seen from the chosen view, as a new object"""
+
+    bl_idname = "rilievo.make_relief"
+    bl_label = "Make Relief"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def prepare(self, context):
+        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
+
+    def apply(self, context, request, result):
+        obj = relief_object(context, request, result["vertices"], result, "relief")
+        self.remember(context, obj, request, result)
+
+
+@parameter_properties
+class RILIEVO_OT_find_handles(EngineOperator, bpy.types.Operator):
+    """Find the handles and show them as vertex groups on the model at its initial location, before any deformation, for editing"""
+
+    bl_idname = "rilievo.find_handles"
+    bl_label = "Find Handles"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def prepare(self, context):
+        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
+
+    def apply(self, context, request, result):
+        obj = relief_object(context, request, result["located"], result, "handles")
+        self.remember(context, obj, request, result)
+
+
+@parameter_properties
+class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
+    """Solve the relief again from its source with the vertex groups exactly as they are now"""
+
+    bl_idname = "rilievo.resolve"
+    bl_label = "Re-solve from Edited Handles"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and "rilievo_source" in obj
+
+    def prepare(self, context):
+        relief = context.active_object
+        if relief is None or "rilievo_source" not in relief:
+            raise ValueError("the active object is not a relief made by Rilievo")
+        if relief.mode == "EDIT":
+            relief.update_from_editmode()
+        source = bpy.data.objects.get(relief["rilievo_source"])
+        if source is None:
+            raise ValueError(f"the relief's source object '{relief['rilievo_source']}' is gone")
+        vertices, triangles = bridge.evaluated_triangles(context, source)
+        if len(vertices) != len(relief.data.vertices):
+            raise ValueError(f"'{source.name}' now has {len(vertices)} vertices and the relief "
+                             f"{len(relief.data.vertices)}: make the relief again")
+        stored = json.loads(relief["rilievo_params"])
+        params = core.engine_params(SettingsView(context.scene.rilievo, self))
+        params.update(view=stored["view"], up=stored["up"])
+        request = Request(source, vertices, triangles, params)
+        request.handles = bridge.read_groups(relief)
+        request.relief = relief
+        return request
+
+    def apply(self, context, request, result):
+        relief = request.relief
+        editing = relief.mode == "EDIT"
+        if editing:
+            bpy.ops.object.mode_set(mode="OBJECT")
+        bridge.set_positions(relief, result["vertices"])
+        bridge.write_groups(relief, result["handles"])
+        relief["rilievo_stage"] = "relief"
+        self.remember(context, relief, request, result)
+        if editing:
+            bpy.ops.object.mode_set(mode="EDIT")
+
+
+CLASSES = (RILIEVO_OT_make_relief, RILIEVO_OT_find_handles, RILIEVO_OT_resolve)

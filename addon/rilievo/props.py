@@ -1,0 +1,61 @@
+"""Every parameter of the engine as scene properties, with the paper's defaults and meaning."""
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+
+
+class RilievoSettings(bpy.types.PropertyGroup):
+    view_source: EnumProperty(
+        name="View",
+        description="Where the view direction comes from",
+        items=(
+            ("CAMERA", "Scene Camera", "Look along the scene camera, its up vector fixing the roll"),
+            ("VIEWPORT", "Viewport", "Look along the current 3D viewport"),
+            ("AXIS", "Axis", "Look along a chosen world axis"),
+        ),
+        default="CAMERA",
+    )
+    axis: EnumProperty(
+        name="Axis",
+        description="The world axis the viewer looks along",
+        items=(
+            ("NEG_Y", "−Y (front)", ""), ("POS_Y", "+Y (back)", ""),
+            ("NEG_Z", "−Z (top)", ""), ("POS_Z", "+Z (bottom)", ""),
+            ("NEG_X", "−X (right)", ""), ("POS_X", "+X (left)", ""),
+        ),
+        default="POS_Y",
+    )
+    alpha: FloatProperty(
+        name="Compression α", description="Depth compression ratio d = α·d̄: smaller is flatter",
+        default=0.4, min=0.01, max=1.0, soft_min=0.05)
+    beta_auto: BoolProperty(
+        name="Auto β", description="β = 1 when α > 0.6, else 2 (the paper's choice)", default=True)
+    beta: FloatProperty(
+        name="Detail β", description="Scales the angle between smoothed and original normals: "
+        "larger brings back more surface detail", default=2.0, min=0.0, max=10.0)
+    t: FloatProperty(
+        name="Attach t", description="Back handles whose normalized depth is at most t become attaching "
+        "points on the background: larger attaches more", default=0.7, min=0.0, max=1.0)
+    theta: FloatProperty(
+        name="Normal θ", description="Largest angle (degrees) between a back handle's normal and the "
+        "view, seen from behind", default=10.0, min=0.0, max=90.0)
+    vd: FloatProperty(
+        name="Distance v_d", description="Smallest distance (model normalized to size 1) from a back "
+        "handle to anything already behind the background", default=0.1, min=0.0, max=1.0)
+    grid: IntProperty(
+        name="Grid N", description="Voxels per side of the grid that keeps one back handle per voxel",
+        default=20, min=1, max=1000)
+    groups: IntProperty(
+        name="Groups m", description="Groups along x: the highest and lowest attaching point of each "
+        "are kept", default=10, min=1, max=10000)
+    epsilon_auto: BoolProperty(
+        name="Auto ε", description="ε = the mean edge length", default=True)
+    epsilon: FloatProperty(
+        name="Connect ε", description="Vertices of separate parts closer than this are joined",
+        default=0.01, min=0.0, unit="LENGTH")
+    connect: BoolProperty(
+        name="Connect parts", description="Join topologically separate parts with connection handles",
+        default=True)
+    last_summary: StringProperty(name="Last run", description="Figures of the last relief (JSON)", default="")
+
+
+CLASSES = (RilievoSettings,)

@@ -1,0 +1,224 @@
+"""The add-on in a real Blender, headless: install, enable, make reliefs, edit handles, bad cases.
+
+Blender 3.4:  blender -b --factory-startup --python-exit-code 1 --python tests/blender/addon_tests.py -- --zip ZIP --samples DIR
+bpy module:   python tests/blender/addon_tests.py --package BUILD/addon --samples DIR
+
+Prints one line per check and closes with 'N passed, M failed'; exits non-zero on a failure.
+"""
+import argparse
+import json
+import os
+import sys
+import tempfile
+import traceback
+
+import bpy
+import numpy as np
+
+RESULTS = []
+
+
+def check(name):
+    def wrap(test):
+        RESULTS.append((name, test))
+        return test
+    return wrap
+
+
+def arguments():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--zip", help="install this add-on zip into a clean user folder")
+    parser.add_argument("--package", help="register the package found in this folder (bpy module)")
+    parser.add_argument("--samples", required=True)
+    return parser.parse_args(argv)
+
+
+def install(args):
+    if args.zip:
+        # A clean user folder: the test runner points BLENDER_USER_SCRIPTS at a fresh directory.
+        bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
+        bpy.ops.preferences.addon_enable(module="rilievo")
+    else:
+        sys.path.insert(0, os.path.abspath(args.package))
+        import rilievo
+        rilievo.register()
+    assert hasattr(bpy.types.Scene, "rilievo"), "the add-on did not register its settings"
+    assert hasattr(bpy.ops.rilievo, "make_relief")
+
+
+def open_sample(args, name, active):
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(args.samples, name))
+    obj = bpy.data.objects[active]
+    bpy.context.view_layer.objects.active = obj
+    return obj
+
+
+def world_vertices(obj):
+    co = np.empty(len(obj.data.vertices) * 3)
+    obj.data.vertices.foreach_get("co", co)
+    matrix = np.array(obj.matrix_world)
+    return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def group_members(obj, name):
+    group = obj.vertex_groups[name]
+    return sorted(v.index for v in obj.data.vertices if any(g.group == group.index for g in v.groups))
+
+
+def view_of(relief):
+    return np.array(json.loads(relief["rilievo_params"])["view"], dtype=float)
+
+
+def plane_deviation(relief, indices):
+    """How far the given vertices are from one plane perpendicular to the view, relative to size."""
+    points = world_vertices(relief)
+    depth = points[indices] @ (view_of(relief) / np.linalg.norm(view_of(relief)))
+    size = np.linalg.norm(points.max(0) - points.min(0))
+    return (depth.max() - depth.min()) / size
+
+
+def expect_refused(operator, message_part, **kwargs):
+    before = set(bpy.data.objects.keys())
+    try:
+        result = operator(**kwargs)
+    except RuntimeError as error:  # an operator that reports an error raises in scripts
+        assert message_part in str(error), f"unexpected message: {error}"
+    else:
+        raise AssertionError(f"expected a refusal, got {result}")
+    assert set(bpy.data.objects.keys()) == before, "a refused operator changed the scene"
+
+
+def make_relief_of(args, sample, name):
+    source = open_sample(args, sample, name)
+    before = world_vertices(source)
+    assert bpy.ops.rilievo.make_relief() == {"FINISHED"}
+    relief = bpy.data.objects[f"{name}_relief"]
+    assert relief.name in bpy.data.collections["Rilievo"].objects
+    evaluated = source.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    assert len(relief.data.vertices) == len(evaluated.data.vertices)
+    assert {g.name for g in relief.vertex_groups} == {"rilievo_back", "rilievo_attach", "rilievo_connect"}
+    assert relief["rilievo_source"] == name
+    assert np.array_equal(world_vertices(source), before), "the original was changed"
+    attaching = group_members(relief, "rilievo_attach")
+    assert len(attaching) >= 2, f"only {len(attaching)} attaching points"
+    assert plane_deviation(relief, attaching) < 1e-5, "attaching points are off the background plane"
+    return source, relief
+
+
+for sample, name in (("suzanne.blend", "Suzanne"), ("figure.blend", "Figure")):
+    @check(f"make relief of {sample}: vertex count, groups, attaching on the plane, original untouched")
+    def _(args, sample=sample, name=name):
+        make_relief_of(args, sample, name)
+
+    @check(f"edit the groups of {sample}'s relief and re-solve: the edit is honoured exactly")
+    def _(args, sample=sample, name=name):
+        source, relief = make_relief_of(args, sample, name)
+        attaching = group_members(relief, "rilievo_attach")
+        removed = attaching[: len(attaching) // 2]
+        group = relief.vertex_groups["rilievo_attach"]
+        group.remove(removed)
+        taken = set(attaching) | set(group_members(relief, "rilievo_back")) | set(group_members(relief, "rilievo_connect"))
+        added = next(v for v in range(len(relief.data.vertices)) if v not in taken)
+        group.add([added], 1.0, "REPLACE")
+        expected = sorted(set(attaching) - set(removed) | {added})
+        bpy.context.view_layer.objects.active = relief
+        assert bpy.ops.rilievo.resolve() == {"FINISHED"}
+        assert group_members(relief, "rilievo_attach") == expected
+        assert plane_deviation(relief, expected) < 1e-5, "an edited attaching point is off the plane"
+        report = json.loads(relief["rilievo_report"])
+        assert report["input"]["vertices"] == len(relief.data.vertices)
+
+
+@check("find handles writes the groups on the model at its initial location")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    assert bpy.ops.rilievo.find_handles() == {"FINISHED"}
+    handles = bpy.data.objects["Suzanne_relief"]
+    assert handles["rilievo_stage"] == "handles"
+    assert group_members(handles, "rilievo_attach")
+
+
+@check("parameters passed to the operator win over the scene's settings")
+def _(args):
+    open_sample(args, "figure.blend", "Figure")
+    assert bpy.ops.rilievo.make_relief(alpha=0.6, view_source="AXIS", axis="NEG_Y", t=0.5) == {"FINISHED"}
+    params = json.loads(bpy.data.objects["Figure_relief"]["rilievo_params"])
+    assert abs(params["alpha"] - 0.6) < 1e-6 and abs(params["t"] - 0.5) < 1e-6
+    assert np.allclose(params["view"], (0.0, -1.0, 0.0))
+    assert abs(bpy.context.scene.rilievo.alpha - 0.4) < 1e-6, "the scene setting must stay as it was"
+
+
+@check("no active object: a clear report and no new object")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    bpy.context.view_layer.objects.active = None
+    expect_refused(bpy.ops.rilievo.make_relief, "no active object")
+
+
+@check("a camera instead of a mesh: refused")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    bpy.context.view_layer.objects.active = bpy.data.objects["Camera"]
+    expect_refused(bpy.ops.rilievo.make_relief, "not a mesh")
+
+
+@check("an empty mesh: refused")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    empty = bpy.data.objects.new("Empty mesh", bpy.data.meshes.new("Empty mesh"))
+    bpy.context.scene.collection.objects.link(empty)
+    bpy.context.view_layer.objects.active = empty
+    expect_refused(bpy.ops.rilievo.make_relief, "has no faces")
+
+
+@check("a camera looking away: refused")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    bpy.data.objects["Camera"].rotation_euler[2] += np.pi
+    expect_refused(bpy.ops.rilievo.make_relief, "looks away")
+
+
+@check("a bad parameter from a script: refused with the engine's reason")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    bpy.context.scene.rilievo.grid = 1
+    bpy.context.scene.rilievo.theta = 0.0
+    assert bpy.ops.rilievo.make_relief() == {"FINISHED"}  # legal, if few handles
+    bpy.context.scene.camera = None
+    expect_refused(bpy.ops.rilievo.make_relief, "no camera")
+
+
+@check("unregister leaves nothing behind")
+def _(args):
+    import rilievo
+    rilievo.unregister()
+    assert not hasattr(bpy.types.Scene, "rilievo")
+    assert not hasattr(bpy.types, "VIEW3D_PT_rilievo")
+    rilievo.register()
+
+
+def main():
+    args = arguments()
+    install(args)
+    passed = failed = 0
+    for name, test in RESULTS:
+        try:
+            test(args)
+            passed += 1
+            print(f"PASS {name}")
+        except Exception:
+            failed += 1
+            print(f"FAIL {name}")
+            traceback.print_exc()
+    print(f"{passed} passed, {failed} failed")
+    sys.stdout.flush()
+    return 1 if failed else 0
+
+
+code = main()
+if bpy.app.binary_path:
+    sys.exit(code)
+# The bpy module can hang in its own teardown at interpreter exit; the results are printed.
+sys.stderr.flush()
+os._exit(code)
