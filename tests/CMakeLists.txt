@@ -30,3 +30,16 @@ if(RILIEVO_BUILD_PYTHON)
                    --package ${PROJECT_BINARY_DIR}/addon --samples ${PROJECT_SOURCE_DIR}/blend_samples)
   set_tests_properties(Blender34.Addon Bpy45.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
 endif()
+
+if(RILIEVO_BUILD_PYTHON)
+  # The real UI under Xvfb: the panel's Make Relief, run the way a click runs it, and a screenshot.
+  add_test(NAME Blender34.Gui
+           COMMAND xvfb-run -a -s "-screen 0 1600x1000x24"
+                   env -u PYENV_VERSION PATH=/usr/local/bin:/usr/bin:/bin
+                   ${BLENDER_EXECUTABLE} --factory-startup --enable-event-simulate
+                   ${PROJECT_SOURCE_DIR}/blend_samples/suzanne.blend
+                   --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/gui_test.py --
+                   --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --screenshot ${PROJECT_BINARY_DIR}/gui_screenshot.png)
+  set_tests_properties(Blender34.Gui PROPERTIES TIMEOUT 300 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed"
+                       ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/gui_user/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/gui_user/config")
+endif()

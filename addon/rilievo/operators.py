@@ -205,6 +205,10 @@ def relief_object(context, request, positions, result, stage):
     bridge.relief_collection(context.scene).objects.link(obj)
     bridge.write_groups(obj, result["handles"])
     obj["rilievo_stage"] = stage
+    for selected in context.selected_objects:
+        selected.select_set(False)
+    obj.select_set(True)
+    context.view_layer.objects.active = obj
     return obj
 
 

@@ -18,9 +18,12 @@ class RilievoSettings(bpy.types.PropertyGroup):
         name="Axis",
         description="The world axis the viewer looks along",
         items=(
-            ("NEG_Y", "−Y (front)", ""), ("POS_Y", "+Y (back)", ""),
-            ("NEG_Z", "−Z (top)", ""), ("POS_Z", "+Z (bottom)", ""),
-            ("NEG_X", "−X (right)", ""), ("POS_X", "+X (left)", ""),
+            ("POS_Y", "Along +Y (front view)", "Look along +Y, as the Front view does"),
+            ("NEG_Y", "Along −Y (back view)", "Look along −Y, as the Back view does"),
+            ("NEG_Z", "Along −Z (top view)", "Look down along −Z, as the Top view does"),
+            ("POS_Z", "Along +Z (bottom view)", "Look up along +Z, as the Bottom view does"),
+            ("NEG_X", "Along −X (right view)", "Look along −X, as the Right view does"),
+            ("POS_X", "Along +X (left view)", "Look along +X, as the Left view does"),
         ),
         default="POS_Y",
     )

@@ -32,29 +32,28 @@ class VIEW3D_PT_rilievo(bpy.types.Panel):
         if settings.view_source == "AXIS":
             column.prop(settings, "axis")
 
-        column = layout.column(heading="Depth")
-        column.prop(settings, "alpha")
-        row = column.row(heading="Detail")
-        row.prop(settings, "beta_auto", text="Auto")
-        sub = row.row()
+        column = layout.column()
+        column.prop(settings, "alpha", text="Depth α")
+        column.prop(settings, "beta_auto", text="Auto β")
+        sub = column.column()
         sub.active = not settings.beta_auto
-        sub.prop(settings, "beta", text="")
+        sub.prop(settings, "beta", text="Detail β")
 
-        column = layout.column(heading="Handles")
-        column.prop(settings, "t")
-        column.prop(settings, "theta")
-        column.prop(settings, "vd")
-        column.prop(settings, "grid")
-        column.prop(settings, "groups")
+        column = layout.column()
+        column.prop(settings, "t", text="Attach t")
+        column.prop(settings, "theta", text="Normal θ")
+        column.prop(settings, "vd", text="Clear v_d")
+        column.prop(settings, "grid", text="Grid N")
+        column.prop(settings, "groups", text="Groups m")
 
-        column = layout.column(heading="Parts")
-        column.prop(settings, "connect")
-        row = column.row(heading="ε")
-        row.active = settings.connect
-        row.prop(settings, "epsilon_auto", text="Auto")
-        sub = row.row()
+        column = layout.column()
+        column.prop(settings, "connect", text="Connect parts")
+        sub = column.column()
+        sub.active = settings.connect
+        sub.prop(settings, "epsilon_auto", text="Auto ε")
+        sub = sub.column()
         sub.active = settings.connect and not settings.epsilon_auto
-        sub.prop(settings, "epsilon", text="")
+        sub.prop(settings, "epsilon", text="Connect ε")
 
         column = layout.column(align=True)
         column.operator("rilievo.find_handles", icon="VERTEXSEL")
