@@ -43,3 +43,10 @@ if(RILIEVO_BUILD_PYTHON)
   set_tests_properties(Blender34.Gui PROPERTIES TIMEOUT 300 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed"
                        ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/gui_user/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/gui_user/config")
 endif()
+
+if(RILIEVO_BUILD_PYTHON)
+  # The module's contract, with pytest from the same venv, on Debian's Python 3.11.
+  add_test(NAME Python.Module COMMAND ${RILIEVO_BPY_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Module PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "RILIEVO_MODULE_DIR=${PROJECT_BINARY_DIR}/addon/rilievo")
+endif()
