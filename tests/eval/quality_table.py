@@ -17,6 +17,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["paper", "compress", "laplacian", "attach-only"]
+NO_CONNECT = "paper --no-connect"  # multi-part meshes only: the breakage of the paper's Fig. 2(c)
 ALPHAS = [0.7, 0.35]
 # The paper's Table 1 (its own model, which we do not have): mNA and normal-map PSNR.
 PAPER_ROWS = [
@@ -25,14 +26,20 @@ PAPER_ROWS = [
     ("paper, Table 1: [1] Fig. 15(d)", 0.5, 25.10, 25.32),
     ("paper, Table 1: ours Fig. 15(e)", 0.35, 22.29, 26.04),
 ]
-GENERATED = {"figure": [0, 0, -1], "skeleton": [0, 0, -1], "blob": [0, 0, -1]}
+GENERATED = {"figure": ([0, 0, -1], "multi_part"), "skeleton": ([0, 0, -1], "multi_part"),
+             "blob": ([0, 0, -1], "single_part")}
+
+
+def methods_for(kind):
+    return METHODS + ([NO_CONNECT] if kind != "single_part" else [])
 
 
 def run_one(cli, mesh, view, method, alpha, workdir):
-    tag = f"{os.path.basename(mesh)}-{method}-{alpha}".replace("/", "_")
+    tag = f"{os.path.basename(mesh)}-{method}-{alpha}".replace("/", "_").replace(" ", "_")
     report = os.path.join(workdir, tag + ".json")
     output = os.path.join(workdir, tag + ".ply")
-    command = [cli, mesh, output, "--quiet", "--report", report, "--method", method,
+    method_args = ["--method", "paper", "--no-connect"] if method == NO_CONNECT else ["--method", method]
+    command = [cli, mesh, output, "--quiet", "--report", report, *method_args,
                "--alpha", str(alpha), "--t", "0.7", "--view", *map(str, view)]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
@@ -49,7 +56,7 @@ def collect(cli, meshes, jobs, workdir):
     futures = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         for name, path, view, kind in meshes:
-            for method in METHODS:
+            for method in methods_for(kind):
                 for alpha in ALPHAS:
                     futures[pool.submit(run_one, cli, path, view, method, alpha, workdir)] = (name, method, alpha)
         return {futures[f]: f.result() for f in concurrent.futures.as_completed(futures)}
@@ -59,9 +66,9 @@ def table(meshes, results):
     lines = ["| mesh | vertices | parts | α | method | mNA (°) | PSNR (dB) | front visible kept | front cut "
              "| depth ratio | attaching | connection stretch (ε) | seconds |",
              "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for name, _, _, _ in meshes:
+    for name, _, _, kind in meshes:
         for alpha in ALPHAS:
-            for method in METHODS:
+            for method in methods_for(kind):
                 r = results[(name, method, alpha)]
                 q = r["quality"]
                 lines.append(
@@ -92,6 +99,11 @@ def checks(meshes, results):
             if compress[a]["front_cut"] > 0:
                 check(paper[a]["front_cut"] == 0,
                       f"{name} α={a}: front_cut 0 where compress cuts {compress[a]['front_cut']:.4f}")
+        if kind != "single_part":
+            apart = results[(name, NO_CONNECT, 0.7)]["quality"]["connection_stretch"]
+            check(paper[0.7]["connection_stretch"] <= 1.05,
+                  f"{name} α=0.7: touching parts stay within ε (stretch {paper[0.7]['connection_stretch']:.2f}; "
+                  f"{apart:.2f} without connection handles)")
         gap = paper[0.35]["mna_deg"] - compress[0.35]["mna_deg"]
         attaching = len(results[(name, "paper", 0.35)]["handles"]["attaching"])
         check(gap <= 2.0, f"{name} α=0.35: mNA {paper[0.35]['mna_deg']:.2f} within 2° of compress "
@@ -116,10 +128,10 @@ def main():
     with tempfile.TemporaryDirectory() as workdir:
         meshes = []
         if args.shapes:
-            for shape, view in GENERATED.items():
+            for shape, (view, kind) in GENERATED.items():
                 path = os.path.join(workdir, shape + ".obj")
                 subprocess.run([args.shapes, shape, path, "--subdivisions", "3"], check=True, capture_output=True)
-                meshes.append((shape + " (generated)", path, view, "generated"))
+                meshes.append((shape + " (generated)", path, view, kind))
         if os.path.isdir(args.meshes):
             for kind in ("single_part", "multi_part"):
                 for file_name, view in views[kind].items():

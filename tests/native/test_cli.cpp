@@ -218,3 +218,32 @@ TEST_F(Cli, EveryFormatRoundTrips) {
 
 }  // namespace
 }  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+// Reads a PNG's width and height from its header (the signature and IHDR, as libpng wrote them).
+std::pair<int, int> png_size(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  unsigned char header[24] = {};
+  file.read(reinterpret_cast<char*>(header), sizeof header);
+  const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (!file || !std::equal(signature, signature + 8, header)) return {0, 0};
+  const auto big_endian = [&](int at) { return (header[at] << 24) | (header[at + 1] << 16) | (header[at + 2] << 8) | header[at + 3]; };
+  return {big_endian(16), big_endian(20)};
+}
+
+TEST_F(Cli, PreviewWritesThreePictures) {
+  const CommandResult result = run(path("skeleton.obj") + " " + path("out.obj") + " --preview " + path("look"));
+  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  for (const char* name : {"look_front.png", "look_side.png", "look_angle.png"}) {
+    SCOPED_TRACE(name);
+    const auto [width, height] = png_size(path(name));
+    EXPECT_GE(std::max(width, height), 512);  // 512 px panels, side by side or with a legend
+    EXPECT_GT(std::min(width, height), 10);
+  }
+  expect_files({"skeleton.obj", "out.obj", "look_front.png", "look_side.png", "look_angle.png"});
+}
+
+}  // namespace
+}  // namespace rilievo
