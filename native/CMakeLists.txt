@@ -51,3 +51,9 @@ if(RILIEVO_BUILD_PYTHON)
   pybind11_add_module(_rilievo python/module.cpp python/bind_relief.cpp)
   target_link_libraries(_rilievo PRIVATE rilievo_core)
 endif()
+
+# The benchmark (scripts/bench.sh): sees the internal headers to time a bare factor + solve.
+add_executable(rilievo_bench bench/bench_main.cpp)
+target_include_directories(rilievo_bench PRIVATE src)
+target_link_libraries(rilievo_bench PRIVATE rilievo_core CLI11::CLI11 rilievo_cholmod)
+set_target_properties(rilievo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

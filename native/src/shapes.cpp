@@ -4,10 +4,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <map>
 #include <utility>
 
 namespace rilievo::shapes {
+
+namespace {
+
+// Bumps of several sizes on the unit sphere, shared by both blobs.
+double blob_radius(const Eigen::Vector3d& p) {
+  return 1.0 + 0.18 * std::sin(2.0 * p.x() + 1.0) * std::cos(3.0 * p.y()) +
+         0.05 * std::sin(9.0 * p.x()) * std::sin(8.0 * p.y()) * std::cos(7.0 * p.z()) +
+         0.015 * std::sin(31.0 * p.x() + 17.0 * p.y() + 11.0 * p.z());
+}
+
+}  // namespace
+
 
 Mesh icosphere(int subdivisions) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
@@ -70,10 +83,7 @@ Mesh blob(int subdivisions) {
   Mesh mesh = icosphere(subdivisions);
   for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
     const Eigen::Vector3d p = mesh.vertices.row(v);
-    const double radius = 1.0 + 0.18 * std::sin(2.0 * p.x() + 1.0) * std::cos(3.0 * p.y()) +
-                          0.05 * std::sin(9.0 * p.x()) * std::sin(8.0 * p.y()) * std::cos(7.0 * p.z()) +
-                          0.015 * std::sin(31.0 * p.x() + 17.0 * p.y() + 11.0 * p.z());
-    mesh.vertices.row(v) = radius * p;
+    mesh.vertices.row(v) = blob_radius(p) * p;
   }
   return mesh;
 }
@@ -102,6 +112,51 @@ Mesh ring(int segments, double ring_y, double ring_z, double tube) {
       mesh.faces.row(f++) << a, b, c;
       mesh.faces.row(f++) << a, c, d;
     }
+  return mesh;
+}
+
+Mesh blob_with_vertices(int vertices) {
+  const int m = std::max(2, static_cast<int>(std::lround(std::sqrt(std::max(vertices - 2, 24) / 6.0))));
+  std::map<std::array<int, 3>, int> index;  // lattice point on the cube's surface -> vertex
+  std::vector<Eigen::Vector3d> points;
+  const auto vertex = [&](std::array<int, 3> lattice) {
+    const auto [slot, inserted] = index.try_emplace(lattice, static_cast<int>(points.size()));
+    if (inserted) {
+      const Eigen::Vector3d on_cube = Eigen::Vector3d(lattice[0], lattice[1], lattice[2]) * (2.0 / m) -
+                                      Eigen::Vector3d::Ones();
+      const Eigen::Vector3d direction = on_cube.normalized();
+      points.push_back(blob_radius(direction) * direction);
+    }
+    return slot->second;
+  };
+  std::vector<Eigen::Vector3i> triangles;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const int side : {0, m}) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < m; ++j) {
+          std::array<int, 3> corner[4];
+          for (int k = 0; k < 4; ++k) {
+            corner[k][axis] = side;
+            corner[k][u] = i + (k == 1 || k == 2);
+            corner[k][v] = j + (k >= 2);
+          }
+          const int a = vertex(corner[0]), b = vertex(corner[1]), c = vertex(corner[2]), d = vertex(corner[3]);
+          // Outward winding: (u, v, axis) is right-handed, so the side at 0 turns the other way.
+          if (side == m) {
+            triangles.push_back({a, b, c});
+            triangles.push_back({a, c, d});
+          } else {
+            triangles.push_back({a, c, b});
+            triangles.push_back({a, d, c});
+          }
+        }
+    }
+  Mesh mesh;
+  mesh.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t p = 0; p < points.size(); ++p) mesh.vertices.row(static_cast<Eigen::Index>(p)) = points[p];
+  mesh.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
+  for (size_t f = 0; f < triangles.size(); ++f) mesh.faces.row(static_cast<Eigen::Index>(f)) = triangles[f];
   return mesh;
 }
 

@@ -50,7 +50,11 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen
 }
 
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {
-  const SparseMatrix scaled = mass.cwiseInverse().asDiagonal() * stiffness;
+  // M⁻¹·K by scaling each entry by its row's inverse mass: Eigen's diagonal-times-sparse into a
+  // sparse matrix copies row by row, which took most of the time on large meshes.
+  SparseMatrix scaled = stiffness;
+  for (Eigen::Index c = 0; c < scaled.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(scaled, c); it; ++it) it.valueRef() /= mass[it.row()];
   return SparseMatrix(stiffness * scaled + gradient_weight * stiffness);
 }
 

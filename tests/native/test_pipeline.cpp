@@ -8,6 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+
+#include <Eigen/Geometry>
 
 namespace rilievo {
 namespace {
@@ -216,6 +219,32 @@ TEST(Pipeline, BadMeshesAreRefused) {
   point.faces = Faces(1, 3);
   point.faces << 0, 1, 2;
   EXPECT_THROW(make_relief(point, ReliefParams{}), InputError);
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+TEST(Shapes, BlobOfAnySizeIsClosedAndOutward) {
+  for (const int size : {500, 20000}) {
+    const Mesh blob = shapes::blob_with_vertices(size);
+    EXPECT_NEAR(static_cast<double>(blob.vertices.rows()), size, 0.1 * size);
+    std::map<std::pair<int, int>, int> directed;  // each edge once in each direction: closed, consistent
+    double volume = 0.0;
+    for (Eigen::Index f = 0; f < blob.faces.rows(); ++f) {
+      for (int k = 0; k < 3; ++k) ++directed[{blob.faces(f, k), blob.faces(f, (k + 1) % 3)}];
+      volume += Eigen::Vector3d(blob.vertices.row(blob.faces(f, 0)))
+                    .dot(Eigen::Vector3d(blob.vertices.row(blob.faces(f, 1)))
+                             .cross(Eigen::Vector3d(blob.vertices.row(blob.faces(f, 2)))));
+    }
+    for (const auto& [edge, count] : directed) {
+      EXPECT_EQ(count, 1);
+      EXPECT_EQ(directed.count({edge.second, edge.first}), 1u);
+    }
+    EXPECT_GT(volume, 0.0);
+  }
 }
 
 }  // namespace

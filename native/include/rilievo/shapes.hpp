@@ -21,6 +21,10 @@ Mesh blob(int subdivisions);
 // half: depth order matters (the paper's Fig. 5).
 Mesh ring(int segments, double ring_y, double ring_z, double tube);
 
+// The blob's bumps on a sphere made from a subdivided cube, with about `vertices` vertices
+// (6·m² + 2 for the m cells per cube edge that fit): any size, even triangles, no poles.
+Mesh blob_with_vertices(int vertices);
+
 // Ellipsoid with the given radii, centred at `centre`.
 Mesh ellipsoid(int subdivisions, const Eigen::Vector3d& radii, const Eigen::Vector3d& centre);
 

@@ -1,0 +1,162 @@
+// rilievo_bench: the pipeline's time per stage and peak memory on generated and real meshes,
+// against a bare CHOLMOD factor + solve of the same constrained system in the same process.
+// Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
+#include "operators.hpp"
+#include "solver.hpp"
+#include "weld.hpp"
+#include "frame.hpp"
+
+#include <rilievo/mesh_io.hpp>
+#include <rilievo/relief.hpp>
+#include <rilievo/shapes.hpp>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+using namespace rilievo;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// One factorization and one solve of the system the pipeline solved last, nothing else.
+double bare_factor_and_solve(const Mesh& mesh, const ReliefParams& params, const Relief& relief) {
+  const Welding weld = weld_coincident(mesh);
+  const ReliefFrame frame = make_frame(mesh.vertices, params.frame);
+  const Vertices positions = to_normalized(frame, weld.surface.vertices);
+  std::vector<int> fixed;
+  for (const auto* set : {&relief.handles.back, &relief.handles.attaching, &relief.handles.connection,
+                          &relief.anchors, &relief.guards})
+    for (const int v : *set) fixed.push_back(weld.representative[v]);
+  std::sort(fixed.begin(), fixed.end());
+  fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
+  const SparseMatrix stiffness = cotangent_stiffness(positions, weld.surface.faces);
+  const Eigen::VectorXd mass = lumped_mass(positions, weld.surface.faces);
+  const SparseMatrix system = bilaplacian(stiffness, mass, params.solve.gradient_weight);
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Ones(system.rows());
+  const Eigen::VectorXd values = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fixed.size()));
+  const auto start = std::chrono::steady_clock::now();
+  const ConstrainedSystem constrained(system, fixed);
+  const Eigen::VectorXd depth = constrained.solve(rhs, values);
+  if (!depth.allFinite()) throw std::runtime_error("bare solve failed");
+  return seconds_since(start);
+}
+
+nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view) {
+  ReliefParams params;
+  params.frame.view = view;
+  const Relief relief = make_relief(mesh, params);
+  nlohmann::json result = {{"mesh", name},
+                           {"vertices", mesh.vertices.rows()},
+                           {"parts", relief.input.parts},
+                           {"total", relief.total_seconds},
+                           {"guard_rounds", relief.guard_rounds}};
+  for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
+  result["bare"] = bare_factor_and_solve(mesh, params, relief);
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  result["peak_mb"] = usage.ru_maxrss / 1024.0;  // kilobytes on Linux
+  return result;
+}
+
+// Runs `work` in a child process and returns what it printed (one JSON document).
+template <typename Work>
+nlohmann::json in_child(Work&& work) {
+  int channel[2];
+  if (pipe(channel) != 0) throw std::runtime_error("pipe failed");
+  const pid_t child = fork();
+  if (child == 0) {
+    close(channel[0]);
+    std::string text;
+    try {
+      text = work().dump();
+    } catch (const std::exception& error) {
+      text = nlohmann::json{{"error", error.what()}}.dump();
+    }
+    if (write(channel[1], text.data(), text.size()) < 0) _exit(2);
+    _exit(0);
+  }
+  close(channel[1]);
+  std::string text;
+  char buffer[4096];
+  for (ssize_t got; (got = read(channel[0], buffer, sizeof buffer)) > 0;) text.append(buffer, got);
+  close(channel[0]);
+  int status = 0;
+  waitpid(child, &status, 0);
+  if (text.empty()) return {{"error", "the case crashed"}};
+  return nlohmann::json::parse(text);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Benchmark the relief pipeline against a bare CHOLMOD factor + solve."};
+  std::vector<int> sizes{20000, 100000, 500000, 1000000};
+  std::string shared, out;
+  app.add_option("--sizes", sizes, "vertex counts of the generated blobs");
+  app.add_option("--shared", shared, "../shared/meshes: adds igea, horse and armadillo-libigl when present");
+  app.add_option("--out", out, "write the Markdown table here too");
+  CLI11_PARSE(app, argc, argv);
+
+  struct Case {
+    std::string name;
+    std::function<Mesh()> make;
+    Eigen::Vector3d view;
+  };
+  std::vector<Case> cases;
+  for (const int size : sizes)
+    cases.push_back({"blob " + std::to_string(size), [size] { return shapes::blob_with_vertices(size); }, {0, 0, -1}});
+  for (const int k : {4, 5, 6})
+    cases.push_back({"figure (8 parts), k=" + std::to_string(k), [k] { return shapes::figure(k); }, {0, 0, -1}});
+  if (!shared.empty())
+    for (const auto& [file, view] : std::vector<std::pair<std::string, Eigen::Vector3d>>{
+             {"horse.ply", {-1, 0, 0}}, {"armadillo-libigl.obj", {0, 0, -1}}, {"igea.ply", {0, 0, -1}}})
+      if (std::filesystem::exists(std::filesystem::path(shared) / file)) {
+        const std::string path = (std::filesystem::path(shared) / file).string();
+        cases.push_back({file, [path] { return read_mesh(path); }, view});
+      }
+
+  const char* stage_names[] = {"frame", "locate", "back_handles", "attach", "connect", "targets", "enhance", "solve", "quality"};
+  std::ostringstream table;
+  table << "| mesh | vertices | parts | total s | bare factor+solve s | total / bare | guard rounds |";
+  for (const char* stage : stage_names) table << " " << stage << " s |";
+  table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|";
+  for (size_t i = 0; i < std::size(stage_names); ++i) table << "---:|";
+  table << "---:|\n";
+  for (const Case& c : cases) {
+    std::cerr << "bench: " << c.name << " ..." << std::endl;
+    const nlohmann::json r = in_child([&] { return run_case(c.name, c.make(), c.view); });
+    if (r.contains("error")) {
+      table << "| " << c.name << " | failed: " << r["error"].get<std::string>() << " |\n";
+      continue;
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.2f | %.2f | %.2f | %d |", c.name.c_str(),
+                  r["vertices"].get<long long>(), r["parts"].get<int>(), r["total"].get<double>(),
+                  r["bare"].get<double>(), r["total"].get<double>() / r["bare"].get<double>(), r["guard_rounds"].get<int>());
+    table << line;
+    for (const char* stage : stage_names) {
+      std::snprintf(line, sizeof line, " %.2f |", r["stages"].value(stage, 0.0));
+      table << line;
+    }
+    std::snprintf(line, sizeof line, " %.0f |\n", r["peak_mb"].get<double>());
+    table << line;
+    std::cerr << "bench: " << c.name << ": " << r.dump() << std::endl;
+  }
+  std::cout << table.str();
+  if (!out.empty()) std::ofstream(out) << table.str();
+  return 0;
+}
