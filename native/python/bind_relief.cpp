@@ -151,5 +151,16 @@ report as a dict). Raises ValueError for bad input, RuntimeError when the solve 
             return to_python(solver.relief());
           },
           py::arg("beta") = py::none(), "Re-solve for another beta (None = auto) with the kept factorization.")
+      .def(
+          "resolve_alpha",
+          [](ReliefSolver& solver, double alpha, std::optional<double> beta) {
+            {
+              py::gil_scoped_release unlocked;
+              solver.resolve_alpha(alpha, beta);
+            }
+            return to_python(solver.relief());
+          },
+          py::arg("alpha"), py::arg("beta") = py::none(),
+          "Re-solve for another alpha (and beta) with the same handles and the kept factorization.")
       .def_property_readonly("factorizations", &ReliefSolver::factorizations);
 }

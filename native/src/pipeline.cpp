@@ -461,6 +461,28 @@ const Relief& ReliefSolver::resolve_beta(std::optional<double> beta) {
   return s.relief;
 }
 
+const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> beta) {
+  State& s = *state_;
+  ReliefParams changed = s.params;
+  changed.locate.alpha = alpha;
+  changed.enhance.beta = beta;
+  validate_params(changed);
+  s.params = changed;
+  s.started = std::chrono::steady_clock::now();
+  s.relief.seconds.clear();
+  s.location.positions.col(2) = alpha * s.location.depth;
+  if (s.solves()) {
+    s.set_targets();
+    s.stage("enhance", [&] { s.enhance(); });
+    s.stage("solve", [&] { s.solve(); });
+  } else {
+    s.relief_depth = s.location.positions.col(2).cwiseMax(0.0);
+  }
+  s.stage("quality", [&] { s.measure(); });
+  s.finish();
+  return s.relief;
+}
+
 Relief make_relief(const Mesh& mesh, const ReliefParams& params, const std::optional<HandleSets>& handles,
                    const ProgressFn& progress) {
   return ReliefSolver(mesh, params, handles, progress).relief();

@@ -249,3 +249,26 @@ TEST(Shapes, BlobOfAnySizeIsClosedAndOutward) {
 
 }  // namespace
 }  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+TEST(Pipeline, ResolveAlphaKeepsHandlesAndFactorization) {
+  const Mesh mesh = shapes::skeleton(2);
+  ReliefSolver solver(mesh, ReliefParams{});
+  const HandleSets handles = solver.relief().handles;
+  const int factored = solver.factorizations();
+  const Relief& flatter = solver.resolve_alpha(0.25, std::nullopt);
+  ReliefParams params;
+  params.locate.alpha = 0.25;
+  const Relief fresh = make_relief(mesh, params, handles);
+  EXPECT_EQ(flatter.handles.attaching, handles.attaching);
+  EXPECT_LT((flatter.depth - fresh.depth).norm(), 1e-9 * (1.0 + fresh.depth.norm()));
+  EXPECT_LT(flatter.quality.depth_ratio, make_relief(mesh, ReliefParams{}).quality.depth_ratio);
+  // The matrix does not depend on α: only guard rounds may factor again.
+  EXPECT_LE(solver.factorizations(), factored + flatter.guard_rounds);
+  EXPECT_THROW(solver.resolve_alpha(0.0, std::nullopt), InputError);
+}
+
+}  // namespace
+}  // namespace rilievo

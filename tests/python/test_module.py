@@ -95,6 +95,17 @@ def test_solver_resolves_beta_like_a_fresh_run():
     assert solver.factorizations <= factored + again["report"]["solve"]["guard_rounds"]
 
 
+def test_solver_resolves_alpha_with_the_same_handles():
+    vertices, faces = bumps(30)
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    handles = {name: ids.tolist() for name, ids in solver.relief()["handles"].items()}
+    flatter = solver.resolve_alpha(0.25)
+    fresh = _rilievo.make_relief(vertices, faces, handles, alpha=0.25)
+    assert np.allclose(flatter["depth"], fresh["depth"], atol=1e-9)
+    with pytest.raises(ValueError, match="alpha"):
+        solver.resolve_alpha(1.5)
+
+
 def test_the_gil_is_released_while_the_engine_works():
     vertices, faces = bumps(120)
     ticks = 0

@@ -88,6 +88,10 @@ class ReliefSolver {
   // Re-solves for another β (empty = auto) without factoring the system again, unless the
   // new depths cut a front-visible vertex and the active set must grow.
   const Relief& resolve_beta(std::optional<double> beta);
+  // Re-solves for another α (and β) with the same handles: α moves the initial depths and the
+  // targets, not the matrix, so the kept factorization serves. The result equals a fresh run
+  // given these handles.
+  const Relief& resolve_alpha(double alpha, std::optional<double> beta);
   int factorizations() const;  // how many times the system was factored so far
 
  private:
