@@ -8,7 +8,7 @@ import json
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, FloatProperty, IntProperty
+from bpy.props import FloatProperty
 from mathutils import Vector
 
 from . import bridge, core, jobs
@@ -184,16 +184,10 @@ class EngineOperator:
 def parameter_properties(cls):
     """The scene settings' parameters as operator properties, for scripts to set."""
     annotations = dict(cls.__dict__.get("__annotations__", {}))
-    annotations["view_source"] = RilievoSettings.__annotations__["view_source"]
-    annotations["axis"] = RilievoSettings.__annotations__["axis"]
-    annotations["alpha"] = FloatProperty(name="Compression α", default=0.4, min=0.01, max=1.0)
+    for name in OVERRIDABLE:
+        annotations[name] = RilievoSettings.__annotations__[name]
+    # One property stands for the settings' β and its auto switch: negative means auto.
     annotations["beta"] = FloatProperty(name="Detail β", description="Negative: auto", default=-1.0, max=10.0)
-    annotations["t"] = FloatProperty(name="Attach t", default=0.7, min=0.0, max=1.0)
-    annotations["theta"] = FloatProperty(name="Normal θ", default=10.0, min=0.0, max=90.0)
-    annotations["vd"] = FloatProperty(name="Distance v_d", default=0.1, min=0.0, max=1.0)
-    annotations["grid"] = IntProperty(name="Grid N", default=20, min=1, max=1000)
-    annotations["groups"] = IntProperty(name="Groups m", default=10, min=1, max=10000)
-    annotations["connect"] = BoolProperty(name="Connect parts", default=True)
     cls.__annotations__ = annotations
     return cls
 
@@ -212,36 +206,38 @@ def relief_object(context, request, positions, result, stage):
     return obj
 
 
+class NewReliefOperator(EngineOperator):
+    """Runs the engine on the active mesh and writes a new object from one of its results."""
+
+    positions = "vertices"  # which result becomes the new object's vertices
+    stage = "relief"
+
+    def prepare(self, context):
+        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
+
+    def apply(self, context, request, result):
+        obj = relief_object(context, request, result[self.positions], result, self.stage)
+        self.remember(context, obj, request, result)
+
+
 @parameter_properties
-class RILIEVO_OT_make_relief(EngineOperator, bpy.types.Operator):
+class RILIEVO_OT_make_relief(NewReliefOperator, bpy.types.Operator):
     """Turn the active mesh into a high relief seen from the chosen view, as a new object"""
 
     bl_idname = "rilievo.make_relief"
     bl_label = "Make Relief"
     bl_options = {"REGISTER", "UNDO"}
 
-    def prepare(self, context):
-        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
-
-    def apply(self, context, request, result):
-        obj = relief_object(context, request, result["vertices"], result, "relief")
-        self.remember(context, obj, request, result)
-
 
 @parameter_properties
-class RILIEVO_OT_find_handles(EngineOperator, bpy.types.Operator):
+class RILIEVO_OT_find_handles(NewReliefOperator, bpy.types.Operator):
     """Find the handles and show them as vertex groups on the model at its initial location, before any deformation, for editing"""
 
     bl_idname = "rilievo.find_handles"
     bl_label = "Find Handles"
     bl_options = {"REGISTER", "UNDO"}
-
-    def prepare(self, context):
-        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
-
-    def apply(self, context, request, result):
-        obj = relief_object(context, request, result["located"], result, "handles")
-        self.remember(context, obj, request, result)
+    positions = "located"
+    stage = "handles"
 
 
 @parameter_properties
