@@ -24,6 +24,7 @@ def register():
 
 
 def unregister():
+    operators.LIVE_SOLVERS.clear()
     del bpy.types.Scene.rilievo
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)

@@ -21,6 +21,23 @@ except ImportError as error:  # reported by every operator instead of breaking r
     ENGINE_ERROR = f"Rilievo's engine module could not be loaded: {error}"
 
 
+# Relief object name -> its ReliefSolver, kept while Live is on so sliders re-solve without
+# factoring again. Emptied on unregister.
+LIVE_SOLVERS = {}
+
+
+def live_resolve(context):
+    relief = context.active_object
+    solver = LIVE_SOLVERS.get(relief.name) if relief is not None else None
+    if solver is None:
+        return
+    settings = context.scene.rilievo
+    result = solver.resolve_alpha(settings.alpha, None if settings.beta_auto else settings.beta)
+    bridge.set_positions(relief, result["vertices"])
+    relief["rilievo_report"] = core.stored({key: result["report"][key] for key in ("input", "parts", "quality", "seconds")})
+    settings.last_summary = core.stored(core.summary(result["report"]))
+
+
 class Request:
     """What an operator hands the worker and gets back."""
 
@@ -30,9 +47,14 @@ class Request:
         self.triangles = triangles
         self.params = params
         self.handles = None
+        self.live = False
+        self.solver = None
 
     def run(self):
-        return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params)
+        if not self.live:
+            return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params)
+        self.solver = engine.ReliefSolver(self.vertices, self.triangles, self.handles, frame="input", **self.params)
+        return self.solver.relief()
 
 
 def _overrides(operator):
@@ -96,7 +118,9 @@ def source_request(context, obj, settings):
     view, up = view_and_up(context, settings, obj)
     params = core.engine_params(settings)
     params.update(view=view, up=up)
-    return Request(obj, vertices, triangles, params)
+    request = Request(obj, vertices, triangles, params)
+    request.live = settings.live
+    return request
 
 
 class EngineOperator:
@@ -170,6 +194,8 @@ class EngineOperator:
             self._timer = None
 
     def remember(self, context, obj, request, result):
+        if request.solver is not None:
+            LIVE_SOLVERS[obj.name] = request.solver
         report = result["report"]
         obj["rilievo_source"] = request.source.name
         obj["rilievo_params"] = core.stored(request.params)

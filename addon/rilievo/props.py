@@ -3,7 +3,17 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 
+def depth_changed(settings, context):
+    """With Live on, a change of α or β re-solves the active relief on its kept factorization."""
+    if settings.live:
+        from . import operators  # imported here: operators imports this module
+        operators.live_resolve(context)
+
+
 class RilievoSettings(bpy.types.PropertyGroup):
+    live: BoolProperty(
+        name="Live", description="Re-solve the active relief as α or β change, without factoring again "
+        "(keeps the relief's solver in memory)", default=False)
     view_source: EnumProperty(
         name="View",
         description="Where the view direction comes from",
@@ -29,12 +39,13 @@ class RilievoSettings(bpy.types.PropertyGroup):
     )
     alpha: FloatProperty(
         name="Compression α", description="Depth compression ratio d = α·d̄: smaller is flatter",
-        default=0.4, min=0.01, max=1.0, soft_min=0.05)
+        default=0.4, min=0.01, max=1.0, soft_min=0.05, update=depth_changed)
     beta_auto: BoolProperty(
-        name="Auto β", description="β = 1 when α > 0.6, else 2 (the paper's choice)", default=True)
+        name="Auto β", description="β = 1 when α > 0.6, else 2 (the paper's choice)", default=True,
+        update=depth_changed)
     beta: FloatProperty(
         name="Detail β", description="Scales the angle between smoothed and original normals: "
-        "larger brings back more surface detail", default=2.0, min=0.0, max=10.0)
+        "larger brings back more surface detail", default=2.0, min=0.0, max=10.0, update=depth_changed)
     t: FloatProperty(
         name="Attach t", description="Back handles whose normalized depth is at most t become attaching "
         "points on the background: larger attaches more", default=0.7, min=0.0, max=1.0)

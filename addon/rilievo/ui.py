@@ -59,6 +59,7 @@ class VIEW3D_PT_rilievo(bpy.types.Panel):
         column.operator("rilievo.find_handles", icon="VERTEXSEL")
         column.operator("rilievo.make_relief", icon="MOD_DISPLACE")
         column.operator("rilievo.resolve", icon="FILE_REFRESH")
+        layout.prop(settings, "live", text="Live α and β")
 
         if settings.last_summary:
             figures = json.loads(settings.last_summary)

@@ -149,6 +149,24 @@ def _(args):
     assert abs(bpy.context.scene.rilievo.alpha - 0.4) < 1e-6, "the scene setting must stay as it was"
 
 
+@check("Live: moving the α slider re-solves the active relief as a fresh run with its handles would")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    settings = bpy.context.scene.rilievo
+    settings.live = True
+    assert bpy.ops.rilievo.make_relief() == {"FINISHED"}
+    relief = bpy.data.objects["Suzanne_relief"]
+    before = world_vertices(relief)
+    settings.alpha = 0.25  # the slider: its update re-solves in place
+    after = world_vertices(relief)
+    assert not np.allclose(before, after), "Live did not re-solve"
+    assert abs(json.loads(relief["rilievo_report"])["quality"]["depth_ratio"]) > 0
+    bpy.context.view_layer.objects.active = relief
+    assert bpy.ops.rilievo.resolve() == {"FINISHED"}  # the same handles, α 0.25, solved afresh
+    assert np.allclose(world_vertices(relief), after, atol=1e-5), "Live and a fresh solve disagree"
+    settings.live = False
+
+
 @check("no active object: a clear report and no new object")
 def _(args):
     open_sample(args, "suzanne.blend", "Suzanne")
