@@ -443,22 +443,7 @@ const Relief& ReliefSolver::relief() const { return state_->relief; }
 int ReliefSolver::factorizations() const { return state_->factorizations; }
 
 const Relief& ReliefSolver::resolve_beta(std::optional<double> beta) {
-  State& s = *state_;
-  EnhanceParams enhance = s.params.enhance;
-  enhance.beta = beta;
-  ReliefParams changed = s.params;
-  changed.enhance = enhance;
-  validate_params(changed);
-  s.params = changed;
-  s.started = std::chrono::steady_clock::now();
-  s.relief.seconds.clear();
-  if (s.solves()) {
-    s.stage("enhance", [&] { s.enhance(); });
-    s.stage("solve", [&] { s.solve(); });
-  }
-  s.stage("quality", [&] { s.measure(); });
-  s.finish();
-  return s.relief;
+  return resolve_alpha(state_->params.locate.alpha, beta);
 }
 
 const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> beta) {
