@@ -9,4 +9,4 @@ build=${RILIEVO_BUILD_DIR:-$root/build}
 RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh"
 shared=$root/../shared/meshes
 "$build/rilievo_bench" --out "$build/bench.md" ${shared:+--shared "$shared"} "$@"
-echo "bench: table in $build/bench.md"
+echo "bench: table in $build/bench.md, log-log plot in $build/bench.png"

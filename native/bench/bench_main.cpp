@@ -1,10 +1,11 @@
 // rilievo_bench: the pipeline's time per stage and peak memory on generated and real meshes,
 // against a bare CHOLMOD factor + solve of the same constrained system in the same process.
 // Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
+#include "frame.hpp"
 #include "operators.hpp"
+#include "png_image.hpp"
 #include "solver.hpp"
 #include "weld.hpp"
-#include "frame.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/relief.hpp>
@@ -17,7 +18,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -100,6 +103,50 @@ nlohmann::json in_child(Work&& work) {
   return nlohmann::json::parse(text);
 }
 
+// Log-log plot of seconds against vertices: the pipeline in red, the bare factor + solve in
+// blue, from the benchmark's own results. Decades are labelled on both axes.
+void write_plot(const std::string& path, const std::vector<nlohmann::json>& results) {
+  const int width = 720, height = 480, left = 90, right = 20, top = 20, bottom = 60;
+  Image image(width, height, {255, 255, 255});
+  double x_low = 1e300, x_high = 0, y_low = 1e300, y_high = 0;
+  for (const auto& r : results) {
+    x_low = std::min(x_low, r["vertices"].get<double>());
+    x_high = std::max(x_high, r["vertices"].get<double>());
+    y_low = std::min({y_low, r["bare"].get<double>(), r["total"].get<double>()});
+    y_high = std::max({y_high, r["bare"].get<double>(), r["total"].get<double>()});
+  }
+  const double lx0 = std::floor(std::log10(x_low)), lx1 = std::ceil(std::log10(x_high));
+  const double ly0 = std::floor(std::log10(y_low)), ly1 = std::ceil(std::log10(y_high));
+  const auto px = [&](double v) { return left + (std::log10(v) - lx0) / (lx1 - lx0) * (width - left - right); };
+  const auto py = [&](double s) { return height - bottom - (std::log10(s) - ly0) / (ly1 - ly0) * (height - top - bottom); };
+  const Rgb grey{200, 200, 200}, black{0, 0, 0};
+  for (double d = lx0; d <= lx1; ++d) {
+    const int x = static_cast<int>(px(std::pow(10.0, d)));
+    for (int y = top; y < height - bottom; ++y) image.at(x, y) = grey;
+    const std::string label = std::to_string(static_cast<long long>(std::llround(std::pow(10.0, d))));
+    const int label_width = 12 * static_cast<int>(label.size());
+    image.text(label, std::clamp(x - label_width / 2, 0, width - label_width), height - bottom + 10, 2, black);
+  }
+  for (double d = ly0; d <= ly1; ++d) {
+    const int y = static_cast<int>(py(std::pow(10.0, d)));
+    for (int x = left; x < width - right; ++x) image.at(x, y) = grey;
+    char label[32];
+    std::snprintf(label, sizeof label, d < 0 ? "%.*f" : "%.0f", d < 0 ? static_cast<int>(-d) : 0, std::pow(10.0, d));
+    image.text(label, 8, y - 7, 2, black);
+  }
+  const auto dot = [&](double x, double y, Rgb colour) {
+    for (int dy = -4; dy <= 4; ++dy)
+      for (int dx = -4; dx <= 4; ++dx)
+        if (dx * dx + dy * dy <= 16 && image.inside(static_cast<int>(x) + dx, static_cast<int>(y) + dy))
+          image.at(static_cast<int>(x) + dx, static_cast<int>(y) + dy) = colour;
+  };
+  for (const auto& r : results) {
+    dot(px(r["vertices"].get<double>()), py(r["total"].get<double>()), {210, 40, 40});
+    dot(px(r["vertices"].get<double>()), py(r["bare"].get<double>()), {40, 80, 210});
+  }
+  write_png(path, image);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,9 +183,11 @@ int main(int argc, char** argv) {
   table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|";
   for (size_t i = 0; i < std::size(stage_names); ++i) table << "---:|";
   table << "---:|\n";
+  std::vector<nlohmann::json> measured;
   for (const Case& c : cases) {
     std::cerr << "bench: " << c.name << " ..." << std::endl;
     const nlohmann::json r = in_child([&] { return run_case(c.name, c.make(), c.view); });
+    if (!r.contains("error")) measured.push_back(r);
     if (r.contains("error")) {
       table << "| " << c.name << " | failed: " << r["error"].get<std::string>() << " |\n";
       continue;
@@ -157,6 +206,9 @@ int main(int argc, char** argv) {
     std::cerr << "bench: " << c.name << ": " << r.dump() << std::endl;
   }
   std::cout << table.str();
-  if (!out.empty()) std::ofstream(out) << table.str();
+  if (!out.empty()) {
+    std::ofstream(out) << table.str();
+    if (!measured.empty()) write_plot(std::filesystem::path(out).replace_extension(".png").string(), measured);
+  }
   return 0;
 }
