@@ -200,8 +200,8 @@ class EngineOperator:
         obj["rilievo_source"] = request.source.name
         obj["rilievo_params"] = core.stored(request.params)
         obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
-        context.scene.rilievo.last_summary = core.stored(core.summary(report))
         figures = core.summary(report)
+        context.scene.rilievo.last_summary = core.stored(figures)
         self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
                               f"{figures['connection']} connection handles; mNA {figures['mna']:.1f}°, "
                               f"{figures['seconds']:.2f} s")

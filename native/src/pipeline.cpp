@@ -92,6 +92,7 @@ struct ReliefSolver::State {
   Eigen::VectorXd mass;
   SparseMatrix system;
   Eigen::VectorXd divergence;
+  Eigen::VectorXd model_detail;  // the uncompressed model's detail angles: computed once, kept for re-solves
   std::list<ConstrainedSystem> solvers;  // factorizations kept for re-solves
   std::vector<int> fixed;                 // what the last solve held fixed, ascending
   int factorizations = 0;
@@ -115,6 +116,7 @@ struct ReliefSolver::State {
   void enhance();
   void solve();
   const ConstrainedSystem& system_fixing(const std::vector<int>& fixed);
+  void deform_and_finish();  // targets, enhancement, solve, quality, output: what a change of α or β redoes
   void measure();
   void finish();
 
@@ -138,13 +140,17 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   });
   reference = normalized;
   reference.col(2) = location.depth;
+  if (solves()) select_handles(given);
+  deform_and_finish();
+}
+
+void ReliefSolver::State::deform_and_finish() {
   if (solves()) {
-    select_handles(given);
     set_targets();
     stage("enhance", [&] { enhance(); });
     stage("solve", [&] { solve(); });
   } else {
-    relief_depth = location.positions.col(2).cwiseMax(0.0);
+    relief_depth = location.positions.col(2).cwiseMax(0.0);  // the compress baseline
   }
   stage("quality", [&] { measure(); });
   finish();
@@ -312,8 +318,11 @@ void ReliefSolver::State::enhance() {
   const Vertices& compressed = location.positions;
   const int passes = params.enhance.smoothing_iterations;
   Eigen::VectorXd limit;
-  if (params.enhance.detail_limit > 0.0)
-    limit = params.enhance.detail_limit * detail_angles(vertex_normals(normalized, faces(), face_sign), adjacency, passes);
+  if (params.enhance.detail_limit > 0.0) {
+    if (model_detail.size() == 0)
+      model_detail = detail_angles(vertex_normals(normalized, faces(), face_sign), adjacency, passes);
+    limit = params.enhance.detail_limit * model_detail;
+  }
   const Vertices enhanced =
       enhanced_normals(vertex_normals(compressed, faces(), face_sign), adjacency, beta, passes, limit);
   divergence =
@@ -399,15 +408,14 @@ std::vector<int> ReliefSolver::State::to_input(const std::vector<int>& surface_v
 void ReliefSolver::State::finish() {
   // Back to the input's vertices: each takes the depth of its position on the surface.
   Vertices relief_normalized = to_normalized(frame, mesh.vertices);
-  Vertices input_reference = relief_normalized;
+  Vertices input_reference = relief_normalized, located = relief_normalized;
   for (Eigen::Index v = 0; v < relief_normalized.rows(); ++v) {
     const int w = weld.representative[v];
     relief_normalized(v, 2) = relief_depth[w];
     input_reference(v, 2) = reference(w, 2);
+    located(v, 2) = location.positions(w, 2);
   }
   relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
-  Vertices located = relief_normalized;
-  for (Eigen::Index v = 0; v < located.rows(); ++v) located(v, 2) = location.positions(weld.representative[v], 2);
   relief.located = from_normalized(frame, located, location.reference_z, params.output_frame);
   relief.depth = relief_normalized.col(2) / frame.scale;
   relief.reference = input_reference / frame.scale;
@@ -456,15 +464,7 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   s.location.positions.col(2) = alpha * s.location.depth;
-  if (s.solves()) {
-    s.set_targets();
-    s.stage("enhance", [&] { s.enhance(); });
-    s.stage("solve", [&] { s.solve(); });
-  } else {
-    s.relief_depth = s.location.positions.col(2).cwiseMax(0.0);
-  }
-  s.stage("quality", [&] { s.measure(); });
-  s.finish();
+  s.deform_and_finish();
   return s.relief;
 }
 
