@@ -34,8 +34,15 @@ def live_resolve(context):
     settings = context.scene.rilievo
     result = solver.resolve_alpha(settings.alpha, None if settings.beta_auto else settings.beta)
     bridge.set_positions(relief, result["vertices"])
-    relief["rilievo_report"] = core.stored({key: result["report"][key] for key in ("input", "parts", "quality", "seconds")})
-    settings.last_summary = core.stored(core.summary(result["report"]))
+    store_report(context, relief, result["report"])
+
+
+def store_report(context, obj, report):
+    """The run's figures on the relief object and in the panel; returns the panel's summary."""
+    obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
+    figures = core.summary(report)
+    context.scene.rilievo.last_summary = core.stored(figures)
+    return figures
 
 
 class Request:
@@ -196,12 +203,9 @@ class EngineOperator:
     def remember(self, context, obj, request, result):
         if request.solver is not None:
             LIVE_SOLVERS[obj.name] = request.solver
-        report = result["report"]
         obj["rilievo_source"] = request.source.name
         obj["rilievo_params"] = core.stored(request.params)
-        obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
-        figures = core.summary(report)
-        context.scene.rilievo.last_summary = core.stored(figures)
+        figures = store_report(context, obj, result["report"])
         self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
                               f"{figures['connection']} connection handles; mNA {figures['mna']:.1f}°, "
                               f"{figures['seconds']:.2f} s")
