@@ -32,6 +32,7 @@ rilievo_require(CGAL libcgal-dev)
 rilievo_require(nlohmann_json nlohmann-json3-dev 3)
 rilievo_require(CLI11 libcli11-dev)
 rilievo_require(PNG libpng-dev)
+find_package(Threads REQUIRED)
 
 # SuiteSparse 5 ships no CMake package: look for CHOLMOD's header and library directly.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)

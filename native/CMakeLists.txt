@@ -5,6 +5,7 @@ add_library(rilievo_core STATIC
   src/cholmod_factor.cpp
   src/enhance.cpp
   src/frame.cpp
+  src/hygiene.cpp
   src/handles_io.cpp
   src/locate.cpp
   src/mesh.cpp
@@ -15,8 +16,10 @@ add_library(rilievo_core STATIC
   src/pipeline.cpp
   src/png_image.cpp
   src/preview.cpp
+  src/printable.cpp
   src/quality.cpp
   src/raster.cpp
+  src/resources.cpp
   src/report.cpp
   src/shapes.cpp
   src/solver.cpp
@@ -30,7 +33,7 @@ target_include_directories(rilievo_core
   PRIVATE src)
 target_link_libraries(rilievo_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG rilievo_cholmod)
+  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG rilievo_cholmod Threads::Threads)
 target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(rilievo_core PRIVATE -Wall -Wextra)
@@ -48,7 +51,7 @@ set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 
 if(RILIEVO_BUILD_PYTHON)
   # One thin binding file per area; the module lands inside the add-on package (see addon/).
-  pybind11_add_module(_rilievo python/module.cpp python/bind_relief.cpp)
+  pybind11_add_module(_rilievo python/module.cpp python/convert.cpp python/bind_relief.cpp python/bind_printable.cpp)
   target_link_libraries(_rilievo PRIVATE rilievo_core)
 endif()
 

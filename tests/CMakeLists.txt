@@ -4,7 +4,7 @@ include(GoogleTest)
 file(GLOB RILIEVO_NATIVE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/test_*.cpp)
 add_executable(rilievo_tests ${RILIEVO_NATIVE_TESTS})
 target_include_directories(rilievo_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${CMAKE_CURRENT_SOURCE_DIR}/native)
-target_link_libraries(rilievo_tests PRIVATE rilievo_core GTest::gtest_main rilievo_cholmod)
+target_link_libraries(rilievo_tests PRIVATE rilievo_core GTest::gtest_main rilievo_cholmod CGAL::CGAL PNG::PNG)
 target_compile_definitions(rilievo_tests PRIVATE
   RILIEVO_CLI="$<TARGET_FILE:rilievo>"
   RILIEVO_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"

@@ -21,9 +21,12 @@ def register():
     for cls in CLASSES:
         bpy.utils.register_class(cls)
     bpy.types.Scene.rilievo = bpy.props.PointerProperty(type=props.RilievoSettings)
+    bpy.app.handlers.load_pre.append(operators.forget_solvers)
 
 
 def unregister():
+    if operators.forget_solvers in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(operators.forget_solvers)
     operators.LIVE_SOLVERS.clear()
     del bpy.types.Scene.rilievo
     for cls in reversed(CLASSES):

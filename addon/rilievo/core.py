@@ -31,6 +31,20 @@ def engine_params(settings):
     return params
 
 
+def print_params(settings):
+    """make_printable's own keyword parameters from the settings: 0 leaves a size or depth unset."""
+    params = {
+        "base_mm": settings.base_mm,
+        "margin_mm": settings.margin_mm,
+        "outline": settings.outline.lower(),
+        "dpi": settings.dpi,
+    }
+    for name, key in (("depth_mm", "depth"), ("width_mm", "width_mm"), ("height_mm", "height_mm")):
+        if getattr(settings, name) > 0.0:
+            params[key] = getattr(settings, name)
+    return params
+
+
 def view_from_rotation(rotation):
     """A camera or viewport looks along its local −Z with +Y up: (view, up) in world space."""
     rotation = np.asarray(rotation, dtype=float).reshape(3, 3)

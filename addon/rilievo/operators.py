@@ -5,6 +5,7 @@ with a modal timer in the UI, directly under --background), and only then change
 a failure or a cancel leaves the scene as it was.
 """
 import json
+import uuid
 
 import bpy
 import numpy as np
@@ -21,18 +22,35 @@ except ImportError as error:  # reported by every operator instead of breaking r
     ENGINE_ERROR = f"Rilievo's engine module could not be loaded: {error}"
 
 
-# Relief object name -> its ReliefSolver, kept while Live is on so sliders re-solve without
-# factoring again. Emptied on unregister.
+class KeptSolver:
+    """A relief's ReliefSolver and the engine parameters it stands at."""
+
+    def __init__(self, solver, params):
+        self.solver = solver
+        self.params = dict(params)
+
+
+# A relief's "rilievo_solver" key (a token written on the object) -> its KeptSolver, kept while Live is on so sliders and Re-solve
+# from edited handles work on kept factorizations. A job takes its solver out while it works on it
+# (a solver is not for two threads at once) and puts it back when it succeeds. Emptied when Live
+# is turned off, before a file loads and on unregister.
 LIVE_SOLVERS = {}
+
+
+@bpy.app.handlers.persistent
+def forget_solvers(*_):
+    LIVE_SOLVERS.clear()
 
 
 def live_resolve(context):
     relief = context.active_object
-    solver = LIVE_SOLVERS.get(relief.name) if relief is not None else None
-    if solver is None:
+    kept = LIVE_SOLVERS.get(relief.get("rilievo_solver")) if relief is not None else None
+    if kept is None:
         return
     settings = context.scene.rilievo
-    result = solver.resolve_alpha(settings.alpha, None if settings.beta_auto else settings.beta)
+    beta = None if settings.beta_auto else settings.beta
+    result = kept.solver.resolve_alpha(settings.alpha, beta)
+    kept.params.update(alpha=settings.alpha, beta=beta)
     bridge.set_positions(relief, result["vertices"])
     store_report(context, relief, result["report"])
 
@@ -58,6 +76,8 @@ class Request:
         self.solver = None
 
     def run(self):
+        if self.solver is not None:  # a kept solver: only the handles changed
+            return self.solver.resolve_handles(self.handles)
         if not self.live:
             return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params)
         self.solver = engine.ReliefSolver(self.vertices, self.triangles, self.handles, frame="input", **self.params)
@@ -66,10 +86,12 @@ class Request:
 
 def _overrides(operator):
     """Operator properties set by the caller win over the scene's settings."""
-    return {name for name in OVERRIDABLE if operator.properties.is_property_set(name)}
+    own = operator.properties.bl_rna.properties.keys()
+    return {name for name in OVERRIDABLE + PRINT_SETTINGS if name in own and operator.properties.is_property_set(name)}
 
 
 OVERRIDABLE = ("view_source", "axis", "alpha", "beta", "t", "theta", "vd", "grid", "groups", "connect")
+PRINT_SETTINGS = ("depth_mm", "width_mm", "height_mm", "base_mm", "margin_mm", "outline", "dpi", "export_path")
 
 
 class SettingsView:
@@ -202,7 +224,8 @@ class EngineOperator:
 
     def remember(self, context, obj, request, result):
         if request.solver is not None:
-            LIVE_SOLVERS[obj.name] = request.solver
+            obj["rilievo_solver"] = uuid.uuid4().hex
+            LIVE_SOLVERS[obj["rilievo_solver"]] = KeptSolver(request.solver, request.params)
         obj["rilievo_source"] = request.source.name
         obj["rilievo_params"] = core.stored(request.params)
         figures = store_report(context, obj, result["report"])
@@ -218,6 +241,15 @@ def parameter_properties(cls):
         annotations[name] = RilievoSettings.__annotations__[name]
     # One property stands for the settings' β and its auto switch: negative means auto.
     annotations["beta"] = FloatProperty(name="Detail β", description="Negative: auto", default=-1.0, max=10.0)
+    cls.__annotations__ = annotations
+    return cls
+
+
+def printable_properties(cls):
+    """The print settings as operator properties too, for scripts to set."""
+    annotations = dict(cls.__dict__.get("__annotations__", {}))
+    for name in PRINT_SETTINGS:
+        annotations[name] = RilievoSettings.__annotations__[name]
     cls.__annotations__ = annotations
     return cls
 
@@ -302,6 +334,11 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         request = Request(source, vertices, triangles, params)
         request.handles = bridge.read_groups(relief)
         request.relief = relief
+        kept = LIVE_SOLVERS.pop(relief.get("rilievo_solver"), None)
+        if kept is not None and core.stored(kept.params) == core.stored(params):
+            request.solver = kept.solver
+        else:
+            request.live = context.scene.rilievo.live
         return request
 
     def apply(self, context, request, result):
@@ -317,4 +354,57 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
             bpy.ops.object.mode_set(mode="EDIT")
 
 
-CLASSES = (RILIEVO_OT_make_relief, RILIEVO_OT_find_handles, RILIEVO_OT_resolve)
+class PrintRequest(Request):
+    """Make Printable's work: the relief at its depth and size, the plate solid, the height map."""
+
+    def __init__(self, source, vertices, triangles, params, print_params, export_path):
+        super().__init__(source, vertices, triangles, params)
+        self.print_params = print_params
+        self.export_path = export_path
+
+    def run(self):
+        made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params)
+        if self.export_path:  # before anything enters the scene: a failed export changes nothing
+            engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
+        return made
+
+
+@printable_properties
+@parameter_properties
+class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
+    """Make the active mesh's relief ready to print or mill: exact depth and size in mm, fused with a base plate into one closed solid, as a new object (and an STL when a path is set)"""
+
+    bl_idname = "rilievo.make_printable"
+    bl_label = "Make Printable"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def prepare(self, context):
+        settings = SettingsView(context.scene.rilievo, self)
+        request = source_request(context, context.active_object, settings)
+        print_params = core.print_params(settings)
+        if not print_params["base_mm"] > 0.0:
+            raise ValueError("a printable solid needs a base plate: set Base above 0 mm")
+        export_path = bpy.path.abspath(settings.export_path) if settings.export_path else ""
+        return PrintRequest(request.source, request.vertices, request.triangles, request.params, print_params,
+                            export_path)
+
+    def apply(self, context, request, result):
+        name = f"{request.source.name}_printable"
+        obj = bpy.data.objects.new(name, bridge.new_mesh(name, result["solid_vertices"], result["solid_faces"]))
+        obj.location = context.scene.cursor.location
+        bridge.relief_collection(context.scene).objects.link(obj)
+        for selected in context.selected_objects:
+            selected.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        printed = result["report"]["print"]
+        obj["rilievo_source"] = request.source.name
+        obj["rilievo_stage"] = "printable"
+        obj["rilievo_print"] = core.stored(printed)
+        store_report(context, obj, result["report"])
+        exported = f", written to {request.export_path}" if request.export_path else ""
+        self.report({"INFO"}, f"Rilievo: solid {printed['width_mm']:.1f} × {printed['height_mm']:.1f} × "
+                              f"{printed['depth_mm']:.2f} mm on a {printed['base_mm']:.1f} mm plate{exported}")
+
+
+CLASSES = (RILIEVO_OT_make_relief, RILIEVO_OT_find_handles, RILIEVO_OT_resolve, RILIEVO_OT_make_printable)

@@ -10,10 +10,17 @@ def depth_changed(settings, context):
         operators.live_resolve(context)
 
 
+def live_changed(settings, context):
+    """Turning Live off lets the kept solvers (and their factorizations' memory) go."""
+    if not settings.live:
+        from . import operators
+        operators.LIVE_SOLVERS.clear()
+
+
 class RilievoSettings(bpy.types.PropertyGroup):
     live: BoolProperty(
-        name="Live", description="Re-solve the active relief as α or β change, without factoring again "
-        "(keeps the relief's solver in memory)", default=False)
+        name="Live", description="Re-solve the active relief as α or β change, and from edited handles, on "
+        "kept factorizations (keeps the relief's solver in memory)", default=False, update=live_changed)
     view_source: EnumProperty(
         name="View",
         description="Where the view direction comes from",
@@ -69,6 +76,33 @@ class RilievoSettings(bpy.types.PropertyGroup):
     connect: BoolProperty(
         name="Connect parts", description="Join topologically separate parts with connection handles",
         default=True)
+    depth_mm: FloatProperty(
+        name="Depth", description="The relief's exact height above the background, in mm (0: as α gives it)",
+        default=0.0, min=0.0)
+    width_mm: FloatProperty(
+        name="Width", description="Scale so the relief is this wide, in mm (0: one Blender unit is one mm)",
+        default=0.0, min=0.0)
+    height_mm: FloatProperty(
+        name="Height", description="Scale so the relief is this tall, in mm; with a width too, it fits inside both "
+        "(0: not set)", default=0.0, min=0.0)
+    base_mm: FloatProperty(
+        name="Base", description="Thickness of the base plate behind the background, in mm", default=3.0, min=0.0)
+    margin_mm: FloatProperty(
+        name="Margin", description="Plate beyond the relief's outline, in mm", default=5.0, min=0.0)
+    outline: EnumProperty(
+        name="Outline", description="The shape of the base plate",
+        items=(
+            ("RECTANGLE", "Rectangle", "The relief's bounding rectangle grown by the margin"),
+            ("SILHOUETTE", "Silhouette", "The relief's silhouette offset by the margin"),
+        ),
+        default="RECTANGLE",
+    )
+    dpi: FloatProperty(
+        name="Resolution", description="Samples per inch of the solid's front surface and of the height map",
+        default=100.0, min=1.0, max=10000.0)
+    export_path: StringProperty(
+        name="Export STL", description="Make Printable also writes the solid here as binary STL (empty: do not export)",
+        default="", subtype="FILE_PATH")
     last_summary: StringProperty(name="Last run", description="Figures of the last relief (JSON)", default="")
 
 

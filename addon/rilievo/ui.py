@@ -59,7 +59,20 @@ class VIEW3D_PT_rilievo(bpy.types.Panel):
         column.operator("rilievo.find_handles", icon="VERTEXSEL")
         column.operator("rilievo.make_relief", icon="MOD_DISPLACE")
         column.operator("rilievo.resolve", icon="FILE_REFRESH")
-        layout.prop(settings, "live", text="Live α and β")
+        layout.prop(settings, "live", text="Live")
+
+        box = layout.box()
+        box.label(text="Ready to make", icon="MOD_SOLIDIFY")
+        column = box.column()
+        column.prop(settings, "depth_mm", text="Depth mm")
+        column.prop(settings, "width_mm", text="Width mm")
+        column.prop(settings, "height_mm", text="Height mm")
+        column.prop(settings, "base_mm", text="Base mm")
+        column.prop(settings, "margin_mm", text="Margin mm")
+        column.prop(settings, "outline")
+        column.prop(settings, "dpi", text="DPI")
+        column.prop(settings, "export_path", text="STL")
+        box.operator("rilievo.make_printable", icon="EXPORT")
 
         if settings.last_summary:
             figures = json.loads(settings.last_summary)

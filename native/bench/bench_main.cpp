@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 using namespace rilievo;
@@ -52,23 +53,68 @@ double bare_factor_and_solve(const Mesh& mesh, const ReliefParams& params, const
   const Eigen::VectorXd rhs = Eigen::VectorXd::Ones(system.rows());
   const Eigen::VectorXd values = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(fixed.size()));
   const auto start = std::chrono::steady_clock::now();
-  const ConstrainedSystem constrained(system, fixed);
-  const Eigen::VectorXd depth = constrained.solve(rhs, values);
+  const Eigen::VectorXd depth = solve_constrained(system, fixed, rhs, values);
   if (!depth.allFinite()) throw std::runtime_error("bare solve failed");
   return seconds_since(start);
+}
+
+// Ten handles removed (back handles first, then attaching points) and ten back handles added
+// at the deepest vertices that are none yet: an artist's edit.
+HandleSets edit_handles(const Relief& relief, int* changed) {
+  HandleSets edited = relief.handles;
+  const size_t from_back = std::min<size_t>(10, edited.back.size());
+  const size_t from_attaching = std::min<size_t>(10 - from_back, edited.attaching.size());
+  edited.back.erase(edited.back.begin(), edited.back.begin() + static_cast<long>(from_back));
+  edited.attaching.erase(edited.attaching.begin(), edited.attaching.begin() + static_cast<long>(from_attaching));
+  std::vector<int> order(static_cast<size_t>(relief.located.rows()));
+  for (size_t v = 0; v < order.size(); ++v) order[v] = static_cast<int>(v);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return relief.located(a, 2) < relief.located(b, 2); });
+  std::set<int> taken(relief.handles.back.begin(), relief.handles.back.end());
+  taken.insert(relief.handles.attaching.begin(), relief.handles.attaching.end());
+  taken.insert(relief.handles.connection.begin(), relief.handles.connection.end());
+  int added = 0;
+  for (size_t k = 0; k < order.size() && added < 10; k += 11)
+    if (!taken.count(order[k])) edited.back.push_back(order[k]), ++added;
+  std::sort(edited.back.begin(), edited.back.end());
+  *changed = static_cast<int>(from_back + from_attaching) + added;
+  return edited;
 }
 
 nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view) {
   ReliefParams params;
   params.frame.view = view;
-  const Relief relief = make_relief(mesh, params);
+  ReliefSolver solver(mesh, params);
+  const Relief relief = solver.relief();
   nlohmann::json result = {{"mesh", name},
                            {"vertices", mesh.vertices.rows()},
                            {"parts", relief.input.parts},
                            {"total", relief.total_seconds},
-                           {"guard_rounds", relief.guard_rounds}};
+                           {"guard_rounds", relief.guard_rounds},
+                           {"guards", relief.guards.size()},
+                           {"factorizations", solver.factorizations()}};
   for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
   result["bare"] = bare_factor_and_solve(mesh, params, relief);
+  // Re-solves on the kept factorizations: another β, another α, edited handles.
+  const double solve_seconds = result["stages"]["solve"].get<double>();
+  const auto solve_stage = [](const Relief& r) {
+    for (const StageTime& stage : r.seconds)
+      if (stage.stage == "solve") return stage.seconds;
+    return 0.0;
+  };
+  result["beta_resolve"] = solver.resolve_beta(2.0).total_seconds;
+  for (const StageTime& stage : solver.relief().seconds) result["beta_stages"][stage.stage] = stage.seconds;
+  result["alpha_resolve"] = solver.resolve_alpha(0.3, std::nullopt).total_seconds;
+  result["first_solve"] = solve_seconds;
+  int changed = 0;
+  const HandleSets edited = edit_handles(solver.resolve_alpha(params.locate.alpha, std::nullopt), &changed);
+  const int factored = solver.factorizations();
+  const Relief& updated = solver.resolve_handles(edited);
+  result["handles_changed"] = changed;
+  result["handles_resolve"] = updated.total_seconds;
+  result["handles_resolve_solve"] = solve_stage(updated);
+  for (const StageTime& stage : updated.seconds) result["handles_stages"][stage.stage] = stage.seconds;
+  result["handles_guard_rounds"] = updated.guard_rounds;
+  result["handles_factorizations"] = solver.factorizations() - factored;
   struct rusage usage {};
   getrusage(RUSAGE_SELF, &usage);
   result["peak_mb"] = usage.ru_maxrss / 1024.0;  // kilobytes on Linux
@@ -183,6 +229,10 @@ int main(int argc, char** argv) {
   table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|";
   for (size_t i = 0; i < std::size(stage_names); ++i) table << "---:|";
   table << "---:|\n";
+  std::ostringstream resolves;
+  resolves << "| mesh | vertices | first run s | β re-solve s | β / first | α re-solve s | α / first | "
+              "handles changed | handles re-solve s | handles / bare | factorizations (first run, handles) |\n"
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<nlohmann::json> measured;
   for (const Case& c : cases) {
     std::cerr << "bench: " << c.name << " ..." << std::endl;
@@ -203,8 +253,17 @@ int main(int argc, char** argv) {
     }
     std::snprintf(line, sizeof line, " %.0f |\n", r["peak_mb"].get<double>());
     table << line;
+    const double first = r["total"].get<double>();
+    std::snprintf(line, sizeof line, "| %s | %lld | %.2f | %.3f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %d, %d |\n",
+                  c.name.c_str(), r["vertices"].get<long long>(), first, r["beta_resolve"].get<double>(),
+                  r["beta_resolve"].get<double>() / first, r["alpha_resolve"].get<double>(),
+                  r["alpha_resolve"].get<double>() / first, r["handles_changed"].get<int>(),
+                  r["handles_resolve"].get<double>(), r["handles_resolve"].get<double>() / r["bare"].get<double>(),
+                  r["factorizations"].get<int>(), r["handles_factorizations"].get<int>());
+    resolves << line;
     std::cerr << "bench: " << c.name << ": " << r.dump() << std::endl;
   }
+  table << "\nRe-solves on the kept factorizations (another β, another α, edited handles):\n\n" << resolves.str();
   std::cout << table.str();
   if (!out.empty()) {
     std::ofstream(out) << table.str();

@@ -2,11 +2,14 @@
 // and its report. Exit codes: 0 done, 2 bad input or arguments, 1 the computation failed.
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/preview.hpp>
+#include <rilievo/printable.hpp>
 #include <rilievo/relief.hpp>
 #include <rilievo/report.hpp>
+#include <rilievo/resources.hpp>
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -37,7 +40,12 @@ int main(int argc, char** argv) {
   std::vector<double> view{0.0, 0.0, -1.0}, up;
   rilievo::ReliefParams params;
   double epsilon = -1.0;
-  bool no_connect = false, quiet = false;
+  bool no_connect = false, quiet = false, dry_run = false;
+  double memory_limit_gb = 0.0;
+  rilievo::PrintParams print;
+  double depth = 0.0, depth_mm = 0.0, width_mm = 0.0, height_mm = 0.0, dpi = 0.0;
+  int samples = 0;
+  std::string outline_text = "rectangle", solid_path, height_map_path;
 
   app.add_option("INPUT", input, "input mesh (.obj, .ply, .off, .stl)")->required();
   app.add_option("OUTPUT", output, "output mesh (.obj, .ply, .off, .stl)")->required();
@@ -70,6 +78,24 @@ int main(int argc, char** argv) {
   app.add_option("--frame", frame_text, "output frame: relief (plane z = 0) or input")->default_str("relief");
   app.add_option("--preview", preview_prefix, "write PREFIX_front.png, PREFIX_side.png and PREFIX_angle.png");
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
+  app.add_flag("--dry-run", dry_run, "check the input and print what the run would need (JSON); write nothing");
+  app.add_option("--memory-limit-gb", memory_limit_gb, "refuse a run estimated to need more (default: what is free)");
+  auto* making = "Ready to make (relief frame, millimetres when a size is given)";
+  app.add_option("--depth", depth, "the relief's exact height above the plane, output units")->group(making);
+  app.add_option("--depth-mm", depth_mm, "the same in millimetres (with --width-mm or --height-mm)")->group(making);
+  app.add_option("--width-mm", width_mm, "scale so the relief is this wide (the aspect is kept)")->group(making);
+  app.add_option("--height-mm", height_mm, "scale so the relief is this tall (with --width-mm: fit inside both)")
+      ->group(making);
+  app.add_option("--base-mm", print.base_mm, "base plate thickness behind the plane")->group(making);
+  app.add_option("--margin-mm", print.margin_mm, "plate beyond the relief's outline")->group(making);
+  app.add_option("--outline", outline_text, "plate outline: rectangle or silhouette")->default_str("rectangle")
+      ->group(making);
+  app.add_option("--dpi", dpi, "sampling of the solid and the height map, dots per inch")->group(making);
+  app.add_option("--samples", samples, "the same as samples along the longer side (default 512)")->group(making);
+  app.add_option("--solid", solid_path, "write the relief fused with its plate: one closed solid (.stl, .obj)")
+      ->group(making);
+  app.add_option("--height-map", height_map_path, "write a 16-bit grayscale PNG height map (plane 0, peak 65535)")
+      ->group(making);
 
   try {
     app.parse(argc, argv);
@@ -104,25 +130,93 @@ int main(int argc, char** argv) {
     if (!rilievo::is_supported_mesh_path(output))
       throw rilievo::InputError("'" + output + "' is not a mesh file Rilievo writes (.obj, .ply, .off, .stl)");
     rilievo::validate_params(params);
+    const auto given = [&](const char* option) { return app.count(option) > 0; };
+    if (given("--depth") && given("--depth-mm")) throw rilievo::InputError("give --depth or --depth-mm, not both");
+    if (given("--depth")) print.depth = depth;
+    if (given("--depth-mm")) print.depth = depth_mm;
+    if (given("--width-mm")) print.width_mm = width_mm;
+    if (given("--height-mm")) print.height_mm = height_mm;
+    if (given("--dpi")) print.dpi = dpi;
+    if (given("--samples")) print.samples = samples;
+    print.outline = rilievo::parse_outline(outline_text);
+    rilievo::validate_print_params(print);
+    const bool printing = print.depth || print.width_mm || print.height_mm || given("--base-mm") ||
+                          given("--margin-mm") || !solid_path.empty() || !height_map_path.empty();
+    if (printing && params.output_frame != rilievo::OutputFrame::Relief)
+      throw rilievo::InputError("making ready to print works in the relief frame: drop --frame input");
+    if (!solid_path.empty() && !(print.base_mm > 0.0))
+      throw rilievo::InputError("a solid needs a base plate: give --base-mm");
+    if (!solid_path.empty() && !rilievo::is_supported_mesh_path(solid_path))
+      throw rilievo::InputError("'" + solid_path + "' is not a mesh file Rilievo writes (.obj, .ply, .off, .stl)");
+    if (!height_map_path.empty() && std::filesystem::path(height_map_path).extension() != ".png")
+      throw rilievo::InputError("the height map is a PNG: '" + height_map_path + "' does not end in .png");
+
+    if (!(std::isfinite(memory_limit_gb) && memory_limit_gb >= 0.0))
+      throw rilievo::InputError("the memory limit must be a number of GB >= 0");
+    params.solve.memory_limit_bytes = memory_limit_gb * 1e9;
+    // A file whose header already says it is too large is refused before it is read.
+    const long long hinted = rilievo::vertex_count_hint(input);
+    const rilievo::RunEstimate before_reading = rilievo::estimate_run(std::max(0LL, hinted));
+    const double limit = params.solve.memory_limit_bytes > 0.0 ? params.solve.memory_limit_bytes
+                                                               : rilievo::available_memory_bytes();
+    const auto estimate_json = [&](const rilievo::RunEstimate& estimate) {
+      return nlohmann::json{{"vertices", estimate.vertices},
+                            {"peak_bytes", estimate.peak_bytes},
+                            {"seconds", estimate.seconds},
+                            {"memory_limit_bytes", limit},
+                            {"fits", estimate.peak_bytes <= limit}};
+    };
+    if (dry_run && hinted >= 0 && before_reading.peak_bytes > limit) {
+      std::cout << nlohmann::json{{"estimate", estimate_json(before_reading)}}.dump(2) << "\n";
+      return 0;
+    }
+    if (hinted >= 0) rilievo::check_memory(before_reading, params.solve.memory_limit_bytes);
 
     const rilievo::Mesh mesh = rilievo::read_mesh(input);
+    if (dry_run) {
+      const rilievo::InputSummary summary = rilievo::inspect_input(mesh, params);
+      const rilievo::RunEstimate estimate = rilievo::estimate_run(mesh.vertices.rows());
+      std::cout << nlohmann::json{{"input", rilievo::input_json(summary)}, {"estimate", estimate_json(estimate)}}.dump(2)
+                << "\n";
+      return 0;
+    }
     std::optional<rilievo::HandleSets> handles;
     if (!handles_path.empty()) handles = rilievo::read_handles(handles_path, static_cast<int>(mesh.vertices.rows()));
 
     const auto progress = [quiet](const std::string& stage, double seconds) {
       if (!quiet) std::fprintf(stderr, "rilievo: %-13s %8.3f s\n", stage.c_str(), seconds);
     };
-    const rilievo::Relief relief = rilievo::make_relief(mesh, params, handles, progress);
+    rilievo::Relief relief;
+    std::optional<rilievo::Printable> printable;
+    if (printing) {
+      printable = rilievo::make_printable(mesh, params, print, handles, progress);
+      relief = printable->result;
+    } else {
+      relief = rilievo::make_relief(mesh, params, handles, progress);
+    }
 
-    rilievo::write_mesh_atomic(output, with_vertices(mesh, relief.vertices));
-    if (!report_path.empty()) {
-      try {
-        rilievo::write_text_atomic(report_path, rilievo::report_json(relief).dump(2) + "\n");
-      } catch (...) {
-        std::error_code ignored;
-        std::filesystem::remove(output, ignored);  // a result without its report is half a result
-        throw;
+    // Every file or none: a result without its report, solid or map is half a result.
+    std::vector<std::string> written;
+    try {
+      rilievo::write_mesh_atomic(output, printable ? printable->relief : with_vertices(mesh, relief.vertices));
+      written.push_back(output);
+      if (!solid_path.empty()) {
+        rilievo::write_mesh_atomic(solid_path, printable->solid);
+        written.push_back(solid_path);
       }
+      if (!height_map_path.empty()) {
+        rilievo::write_height_map(height_map_path, printable->height_map);
+        written.push_back(height_map_path);
+      }
+      if (!report_path.empty()) {
+        nlohmann::json report = rilievo::report_json(relief);
+        if (printable) report["print"] = rilievo::print_report(*printable, print);
+        rilievo::write_text_atomic(report_path, report.dump(2) + "\n");
+      }
+    } catch (...) {
+      std::error_code ignored;
+      for (const std::string& path : written) std::filesystem::remove(path, ignored);
+      throw;
     }
     if (!preview_prefix.empty())
       for (const std::string& picture : rilievo::write_previews(preview_prefix, mesh, relief))

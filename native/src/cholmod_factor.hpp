@@ -1,5 +1,8 @@
 #pragma once
-// A supernodal Cholesky factorization by CHOLMOD, kept for repeated solves.
+// Supernodal Cholesky by CHOLMOD. The ordering and symbolic analysis of a sparsity pattern are
+// kept apart from the numeric factorization, because on the bi-Laplacian the analysis (METIS
+// nested dissection) costs about as much as the factorization itself: every matrix with the same
+// pattern (every set of fixed unknowns, see solver.hpp) shares one analysis.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -7,16 +10,39 @@
 
 namespace rilievo {
 
+class CholmodAnalysis {
+ public:
+  // Orders and analyses the pattern of a symmetric matrix (its lower triangle is read).
+  explicit CholmodAnalysis(const Eigen::SparseMatrix<double>& pattern);
+  ~CholmodAnalysis();
+  CholmodAnalysis(CholmodAnalysis&&) noexcept;
+  CholmodAnalysis& operator=(CholmodAnalysis&&) noexcept;
+
+  Eigen::Index size() const;
+  double factor_flops() const;     // of one numeric factorization
+  double factor_nonzeros() const;  // in L: a solve reads each twice
+
+ private:
+  friend class CholmodFactor;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 class CholmodFactor {
  public:
-  // Factors a symmetric positive definite matrix (its lower triangle is read). Throws
-  // std::runtime_error when it is not positive definite or CHOLMOD fails.
+  // Factors a symmetric positive definite matrix (its lower triangle is read) whose pattern is
+  // the analysed one or part of it. Throws std::runtime_error when it is not positive definite
+  // or CHOLMOD fails.
+  CholmodFactor(const CholmodAnalysis& analysis, const Eigen::SparseMatrix<double>& matrix);
+  // Analyses and factors in one go.
   explicit CholmodFactor(const Eigen::SparseMatrix<double>& matrix);
   ~CholmodFactor();
   CholmodFactor(CholmodFactor&&) noexcept;
   CholmodFactor& operator=(CholmodFactor&&) noexcept;
 
-  Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const;
+  // One right-hand side per column; CHOLMOD solves the columns together (BLAS-3), which makes a
+  // block of columns much cheaper than as many single solves.
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;
   Eigen::Index size() const;
 
  private:

@@ -7,9 +7,14 @@ namespace rilievo {
 void validate_mesh(const Mesh& mesh) {
   if (mesh.vertices.rows() == 0) throw InputError("mesh has no vertices");
   if (mesh.faces.rows() == 0) throw InputError("mesh has no faces");
-  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v)
+  // Beyond 1e100 the squared lengths the frame and the operators form overflow.
+  constexpr double largest = 1e100;
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
     if (!mesh.vertices.row(v).allFinite())
       throw InputError("vertex " + std::to_string(v) + " has a non-finite coordinate");
+    if (mesh.vertices.row(v).cwiseAbs().maxCoeff() > largest)
+      throw InputError("vertex " + std::to_string(v) + "'s coordinates are too large (beyond 1e100): rescale the model");
+  }
   const auto n = mesh.vertices.rows();
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f)
     for (int k = 0; k < 3; ++k)

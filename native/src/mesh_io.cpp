@@ -96,7 +96,11 @@ Mesh read_mesh(const std::string& path) {
   for (size_t f = 0; f < importer.triangles.size(); ++f)
     for (int k = 0; k < 3; ++k) mesh.faces(static_cast<Eigen::Index>(f), k) = importer.triangles[f][k];
   if (mesh.vertices.rows() == 0 || mesh.faces.rows() == 0)
-    throw InputError("'" + path + "' holds no triangles");
+    throw InputError("'" + path + "' holds no triangles" +
+                     (mesh.vertices.rows() == 0 && std::filesystem::file_size(path, error) > 0
+                          ? std::string(" and no vertex the reader could read (non-finite, malformed, or beyond single "
+                                        "precision?)")
+                          : std::string()));
   try {
     validate_mesh(mesh);
   } catch (const InputError& error) {

@@ -34,6 +34,8 @@ void validate_params(const ReliefParams& p) {
   require(std::isfinite(p.enhance.detail_limit) && p.enhance.detail_limit >= 0.0, "detail limit must be >= 0");
   require(p.solve.max_guard_rounds >= 0, "guard rounds must be >= 0");
   require(std::isfinite(p.solve.gradient_weight) && p.solve.gradient_weight >= 0.0, "gradient weight must be >= 0");
+  require(std::isfinite(p.solve.memory_limit_bytes) && p.solve.memory_limit_bytes >= 0.0,
+          "the memory limit must be a number of bytes >= 0");
 }
 
 double resolved_beta(const EnhanceParams& enhance, double alpha) {

@@ -5,6 +5,7 @@
 #include "back_handles.hpp"
 #include "enhance.hpp"
 #include "frame.hpp"
+#include "hygiene.hpp"
 #include "locate.hpp"
 #include "operators.hpp"
 #include "parts.hpp"
@@ -15,10 +16,12 @@
 #include "weld.hpp"
 
 #include <rilievo/relief.hpp>
+#include <rilievo/resources.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <future>
 #include <list>
 #include <set>
 #include <stdexcept>
@@ -59,6 +62,11 @@ HandleSets clean_handles(const HandleSets& given, int vertex_count) {
   return clean;
 }
 
+void refuse_without_surface(const Welding& weld) {
+  if (weld.surface.faces.rows() == 0)
+    throw InputError("every face names one position twice (repeated or coincident corners): there is no surface");
+}
+
 }  // namespace
 
 // Every stage works on the welded surface (one vertex per position, see weld.hpp); the input's
@@ -82,7 +90,8 @@ struct ReliefSolver::State {
   double epsilon = 0.0;    // normalized units
 
   HandleSets handles;  // surface indices
-  std::vector<std::pair<int, int>> connection_pairs;
+  std::vector<std::pair<int, int>> connection_pairs;  // depend on the mesh only: found once
+  bool pairs_found = false;
   std::vector<int> anchors;
   std::vector<int> constrained;      // handles in use and anchors, ascending
   Eigen::VectorXd constrained_target;  // their target depths, same order
@@ -93,8 +102,10 @@ struct ReliefSolver::State {
   SparseMatrix system;
   Eigen::VectorXd divergence;
   Eigen::VectorXd model_detail;  // the uncompressed model's detail angles: computed once, kept for re-solves
-  std::list<ConstrainedSystem> solvers;  // factorizations kept for re-solves
-  std::vector<int> fixed;                 // what the last solve held fixed, ascending
+  std::future<CholmodAnalysis> pending_analysis;  // started once the system exists, on the other core
+  std::optional<CholmodAnalysis> analysis;        // of the system's pattern: shared by every fixed set
+  std::list<ConstrainedSystem> solvers;     // factorizations kept for re-solves, least recently used first
+  std::vector<int> fixed;                   // what the last solve held fixed, ascending
   int factorizations = 0;
 
   Relief relief;
@@ -115,7 +126,7 @@ struct ReliefSolver::State {
   void set_targets();
   void enhance();
   void solve();
-  const ConstrainedSystem& system_fixing(const std::vector<int>& fixed);
+  Eigen::VectorXd solve_fixing(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values);
   void deform_and_finish();  // targets, enhancement, solve, quality, output: what a change of α or β redoes
   void measure();
   void finish();
@@ -132,6 +143,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   started = std::chrono::steady_clock::now();
   validate_mesh(mesh);
   validate_params(params);
+  check_memory(estimate_run(mesh.vertices.rows()), params.solve.memory_limit_bytes);
   stage("frame", [&] { prepare(); });
   stage("locate", [&] {
     location = locate(normalized, faces(), params.locate);
@@ -159,6 +171,11 @@ void ReliefSolver::State::deform_and_finish() {
 void ReliefSolver::State::prepare() {
   frame = make_frame(mesh.vertices, params.frame);
   weld = weld_coincident(mesh);
+  relief.input.hygiene = inspect_mesh(mesh, weld);
+  refuse_without_surface(weld);
+  relief.input.hygiene.slivers_left_out = leave_out_slivers(weld.surface);
+  if (weld.surface.faces.rows() == 0)
+    throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
   const int n = static_cast<int>(weld.surface.vertices.rows());
   normalized = to_normalized(frame, weld.surface.vertices);
   adjacency = vertex_adjacency(n, faces());
@@ -175,6 +192,15 @@ void ReliefSolver::State::prepare() {
   face_sign = outward_face_signs(normalized, faces(), parts.part, parts.count);
   mean_edge = mean_edge_length(normalized, faces());
   epsilon = params.connect.epsilon ? *params.connect.epsilon * frame.scale : mean_edge;
+
+  if (!solves()) return;
+  // The system depends on the mesh only. Its ordering (METIS, single-threaded, as long as a
+  // factorization at 100k vertices) runs on the other core while the handles, targets and
+  // enhancement are worked out.
+  stiffness = cotangent_stiffness(normalized, faces());
+  mass = lumped_mass(normalized, faces());
+  system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
+  pending_analysis = std::async(std::launch::async, [this] { return CholmodAnalysis(system); });
 }
 
 void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
@@ -189,7 +215,8 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
       };
       handles = clean_handles({surface(clean.back), surface(clean.attaching), surface(clean.connection)},
                               static_cast<int>(compressed.rows()));
-      connection_pairs = connection_handles(normalized, input_parts, epsilon);
+      if (!pairs_found) connection_pairs = connection_handles(normalized, input_parts, epsilon);
+      pairs_found = true;
     });
     return;
   }
@@ -208,6 +235,7 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
     // The pairs are found even when they are not used, so the quality report can show what
     // happens to them without connection handles.
     connection_pairs = connection_handles(normalized, input_parts, epsilon);
+    pairs_found = true;
     if (!params.connect.enabled) return;
     std::vector<int> paired;
     for (const auto& [v, w] : connection_pairs) paired.push_back(v);
@@ -329,27 +357,41 @@ void ReliefSolver::State::enhance() {
       corner_divergence(normalized, faces(), target_corner_depths(compressed, faces(), enhanced, face_sign));
 }
 
-const ConstrainedSystem& ReliefSolver::State::system_fixing(const std::vector<int>& fixed_set) {
-  // Kept: the system without guards (every solve starts there, at the front) and the two
-  // guarded ones used last, so a re-solve whose active set comes out as before factors nothing.
+// Solves with `fixed` held: on the kept factorization nearest to it when the Schur complement
+// of the difference costs less than a factorization, else on a new one (numeric work only: the
+// analysis is shared). Kept: the first factorization (the unguarded system every solve starts
+// from) and the two used last.
+Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) {
+  constexpr size_t kept_factorizations = 3;
+  constexpr double column_memory_limit = 1e9;  // bytes of block-solve columns
+  // Measured on the benchmark's meshes: a solve runs at a quarter to a sixth of the
+  // factorization's flop rate, and each extra column of a block solve costs 0.3 (20k vertices)
+  // to 0.5 (134k) of a single solve; the larger figures keep the choice on the safe side.
+  constexpr double solve_rate_penalty = 6.0, block_column_share = 0.5;
+  if (!analysis) analysis.emplace(pending_analysis.get());
+  auto nearest = solvers.end();
+  size_t distance = 0;
   for (auto kept = solvers.begin(); kept != solvers.end(); ++kept) {
-    if (kept->fixed() != fixed_set) continue;
-    if (kept != solvers.begin()) solvers.splice(solvers.end(), solvers, kept);
-    return *kept;
+    const size_t d = kept->difference(fixed);
+    if (nearest == solvers.end() || d < distance) nearest = kept, distance = d;
   }
-  if (solvers.size() == 3) solvers.erase(std::next(solvers.begin()));
-  solvers.emplace_back(system, fixed_set);
-  ++factorizations;
-  return solvers.back();
+  const double extra = static_cast<double>(distance);
+  const double update_flops = solve_rate_penalty * 4.0 * analysis->factor_nonzeros() * (1.0 + block_column_share * extra);
+  const bool update_pays = nearest != solvers.end() &&
+                           (distance == 0 || (update_flops < analysis->factor_flops() &&
+                                              (extra + 1.0) * 8.0 * static_cast<double>(rhs.size()) < column_memory_limit));
+  if (update_pays) {
+    if (nearest != solvers.begin()) solvers.splice(solvers.end(), solvers, nearest);
+  } else {
+    if (solvers.size() == kept_factorizations) solvers.erase(std::next(solvers.begin()));
+    solvers.emplace_back(system, *analysis, fixed);
+    ++factorizations;
+    nearest = std::prev(solvers.end());
+  }
+  return nearest->solve(rhs, fixed, fixed_values);
 }
 
 void ReliefSolver::State::solve() {
-  if (system.size() == 0) {
-    stiffness = cotangent_stiffness(normalized, faces());
-    mass = lumped_mass(normalized, faces());
-    system = params.method == Method::Laplacian ? stiffness
-                                                : bilaplacian(stiffness, mass, params.solve.gradient_weight);
-  }
   const Eigen::VectorXd rhs = params.method == Method::Laplacian
                                   ? divergence
                                   : bilaplacian_rhs(stiffness, mass, divergence, params.solve.gradient_weight);
@@ -370,7 +412,7 @@ void ReliefSolver::State::solve() {
       fixed.push_back(order[k].first);
       fixed_values[static_cast<Eigen::Index>(k)] = order[k].second;
     }
-    relief_depth = system_fixing(fixed).solve(rhs, fixed_values);
+    relief_depth = solve_fixing(rhs, fixed_values);
     if (!relief_depth.allFinite())
       throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
 
@@ -384,6 +426,22 @@ void ReliefSolver::State::solve() {
     guards = sorted_unique(guards);
     ++relief.guard_rounds;
   }
+
+  // No silent nonsense: the free rows of the system must hold, relative to ‖b‖ + ‖A‖·‖x‖
+  // (infinity norms), which stays meaningful when the targets and the depths are all near 0.
+  const Eigen::VectorXd applied = system * relief_depth;
+  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
+  for (Eigen::Index c = 0; c < system.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
+  double worst = 0.0;
+  for (Eigen::Index v = 0; v < relief_depth.size(); ++v)
+    if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<int>(v)))
+      worst = std::max(worst, std::abs(applied[v] - rhs[v]));
+  const double scale = rhs.cwiseAbs().maxCoeff() + row_sums.maxCoeff() * relief_depth.cwiseAbs().maxCoeff();
+  relief.residual = scale > 0.0 ? worst / scale : 0.0;
+  if (!(relief.residual <= 1e-8))
+    throw std::runtime_error("the solve's relative residual is " + std::to_string(relief.residual) +
+                             ": the system is numerically singular (degenerate faces, or a part held by almost nothing)");
 }
 
 void ReliefSolver::State::measure() {
@@ -466,6 +524,36 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.location.positions.col(2) = alpha * s.location.depth;
   s.deform_and_finish();
   return s.relief;
+}
+
+const Relief& ReliefSolver::resolve_handles(const HandleSets& handles) {
+  State& s = *state_;
+  s.started = std::chrono::steady_clock::now();
+  s.relief.seconds.clear();
+  if (s.solves()) s.select_handles(handles);
+  s.deform_and_finish();
+  return s.relief;
+}
+
+InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params) {
+  validate_mesh(mesh);
+  validate_params(params);
+  const Welding weld = weld_coincident(mesh);
+  InputSummary summary;
+  summary.vertices = static_cast<int>(mesh.vertices.rows());
+  summary.faces = static_cast<int>(mesh.faces.rows());
+  summary.parts = label_parts(vertex_adjacency(summary.vertices, mesh.faces)).count;
+  summary.welded_vertices = weld.merged;
+  summary.hygiene = inspect_mesh(mesh, weld);
+  refuse_without_surface(weld);
+  Mesh surface = weld.surface;
+  summary.hygiene.slivers_left_out = leave_out_slivers(surface);
+  if (surface.faces.rows() == 0)
+    throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
+  const ReliefFrame frame = make_frame(mesh.vertices, params.frame);
+  const Vertices normalized = to_normalized(frame, mesh.vertices);
+  summary.depth_extent = (normalized.col(2).maxCoeff() - normalized.col(2).minCoeff()) / frame.scale;
+  return summary;
 }
 
 Relief make_relief(const Mesh& mesh, const ReliefParams& params, const std::optional<HandleSets>& handles,

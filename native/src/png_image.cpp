@@ -40,7 +40,11 @@ void Image::text(const std::string& label, int left, int top, int scale, Rgb col
   }
 }
 
-void write_png(const std::string& path, const Image& image) {
+namespace {
+
+// One PNG through a temporary file renamed into place: `rows(png)` writes the header and rows.
+template <typename WriteRows>
+void write_png_atomic(const std::string& path, WriteRows&& rows) {
   const std::filesystem::path target(path);
   const std::filesystem::path temporary = target.parent_path() / ("." + target.filename().string() + ".tmp");
   FILE* file = std::fopen(temporary.c_str(), "wb");
@@ -51,11 +55,7 @@ void write_png(const std::string& path, const Image& image) {
   if (ok && setjmp(png_jmpbuf(png))) ok = false;  // libpng reports errors by longjmp
   else if (ok) {
     png_init_io(png, file);
-    png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    for (int y = 0; y < image.height; ++y)
-      png_write_row(png, reinterpret_cast<png_const_bytep>(image.pixels.data() + static_cast<size_t>(y) * image.width));
+    rows(png, info);
     png_write_end(png, nullptr);
   }
   png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
@@ -70,6 +70,37 @@ void write_png(const std::string& path, const Image& image) {
     std::filesystem::remove(temporary, error);
     throw std::runtime_error("cannot move '" + path + "' into place");
   }
+}
+
+}  // namespace
+
+void write_png(const std::string& path, const Image& image) {
+  write_png_atomic(path, [&](png_structp png, png_infop info) {
+    png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height; ++y)
+      png_write_row(png, reinterpret_cast<png_const_bytep>(image.pixels.data() + static_cast<size_t>(y) * image.width));
+  });
+}
+
+void write_png_gray16(const std::string& path, int width, int height, const std::vector<std::uint16_t>& pixels) {
+  if (width <= 0 || height <= 0 || pixels.size() != static_cast<size_t>(width) * height)
+    throw std::invalid_argument("a 16-bit image needs width × height pixels");
+  write_png_atomic(path, [&](png_structp png, png_infop info) {
+    png_set_IHDR(png, info, width, height, 16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    std::vector<png_byte> row(static_cast<size_t>(width) * 2);
+    for (int y = 0; y < height; ++y) {
+      for (int x = 0; x < width; ++x) {  // PNG stores 16-bit samples big-endian
+        const std::uint16_t value = pixels[static_cast<size_t>(y) * width + x];
+        row[2 * x] = static_cast<png_byte>(value >> 8);
+        row[2 * x + 1] = static_cast<png_byte>(value & 0xff);
+      }
+      png_write_row(png, row.data());
+    }
+  });
 }
 
 }  // namespace rilievo

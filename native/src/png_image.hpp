@@ -1,5 +1,5 @@
 #pragma once
-// An 8-bit RGB image and its PNG writer (libpng); the only place that knows libpng.
+// An 8-bit RGB image and the PNG writers (libpng); the only place that knows libpng.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -23,5 +23,7 @@ struct Image {
 
 // Writes atomically (a temporary file renamed into place). Throws std::runtime_error.
 void write_png(const std::string& path, const Image& image);
+// A 16-bit grayscale PNG from `pixels` (rows top to bottom), written the same way.
+void write_png_gray16(const std::string& path, int width, int height, const std::vector<std::uint16_t>& pixels);
 
 }  // namespace rilievo

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 
 namespace rilievo {
 
@@ -32,8 +33,17 @@ Quality measure_quality(const QualityInputs& in) {
   Quality quality;
   const Vertices reference_normals = vertex_normals(in.reference, in.faces, in.face_sign);
   const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
-  const Visibility relief_visibility =
-      compute_visibility(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance);
+  // The three rasterizations are independent: two run on the other core while the third runs here.
+  const RasterGrid grid = make_grid(in.reference, 512);
+  auto relief_visibility_task = std::async(std::launch::async, [&] {
+    return compute_visibility(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance);
+  });
+  auto reference_map_task = std::async(std::launch::async, [&] {
+    return normal_map(in.reference, in.faces, reference_normals, grid);
+  });
+  const auto relief_map = normal_map(in.relief, in.faces, relief_normals, grid);
+  const Visibility relief_visibility = relief_visibility_task.get();
+  const auto reference_map = reference_map_task.get();
   const Eigen::Vector3d lo = in.reference.colwise().minCoeff(), hi = in.reference.colwise().maxCoeff();
   const double cut_depth = -1e-3 * (hi - lo).norm();
 
@@ -53,9 +63,6 @@ Quality measure_quality(const QualityInputs& in) {
     quality.front_cut = static_cast<double>(cut) / visible;
   }
 
-  const RasterGrid grid = make_grid(in.reference, 512);
-  const auto reference_map = normal_map(in.reference, in.faces, reference_normals, grid);
-  const auto relief_map = normal_map(in.relief, in.faces, relief_normals, grid);
   double squared = 0.0;
   long covered = 0;
   for (size_t p = 0; p < reference_map.size(); ++p) {

@@ -6,6 +6,25 @@ nlohmann::json handles_json(const HandleSets& handles) {
   return {{"back", handles.back}, {"attaching", handles.attaching}, {"connection", handles.connection}};
 }
 
+nlohmann::json input_json(const InputSummary& input) {
+  return {{"vertices", input.vertices},
+        {"faces", input.faces},
+        {"parts", input.parts},
+        {"welded_vertices", input.welded_vertices},
+        {"depth_extent", input.depth_extent},
+        {"hygiene",
+         {{"unreferenced_vertices", input.hygiene.unreferenced_vertices},
+          {"degenerate_faces", input.hygiene.degenerate_faces},
+          {"zero_area_faces", input.hygiene.zero_area_faces},
+          {"slivers_left_out", input.hygiene.slivers_left_out},
+          {"needle_faces", input.hygiene.needle_faces},
+          {"non_manifold_edges", input.hygiene.non_manifold_edges},
+          {"non_manifold_vertices", input.hygiene.non_manifold_vertices},
+          {"inconsistent_edges", input.hygiene.inconsistent_edges},
+          {"boundary_edges", input.hygiene.boundary_edges},
+          {"holes", input.hygiene.holes}}}};
+}
+
 nlohmann::json report_json(const Relief& relief) {
   const ReliefParams& p = relief.params;
   nlohmann::json params = {
@@ -34,12 +53,7 @@ nlohmann::json report_json(const Relief& relief) {
   for (const StageTime& stage : relief.seconds) seconds[stage.stage] = stage.seconds;
 
   return {
-      {"input",
-       {{"vertices", relief.input.vertices},
-        {"faces", relief.input.faces},
-        {"parts", relief.input.parts},
-        {"welded_vertices", relief.input.welded_vertices},
-        {"depth_extent", relief.input.depth_extent}}},
+      {"input", input_json(relief.input)},
       {"parts",
        {{"total", relief.parts.total},
         {"attached", relief.parts.attached},
@@ -47,7 +61,11 @@ nlohmann::json report_json(const Relief& relief) {
         {"fallback", relief.parts.fallback}}},
       {"params", params},
       {"handles", handles_json(relief.handles)},
-      {"solve", {{"anchors", relief.anchors}, {"guards", relief.guards}, {"guard_rounds", relief.guard_rounds}}},
+      {"solve",
+       {{"anchors", relief.anchors},
+        {"guards", relief.guards},
+        {"guard_rounds", relief.guard_rounds},
+        {"residual", relief.residual}}},
       {"quality",
        {{"mna_deg", relief.quality.mna_deg},
         {"normal_psnr_db", relief.quality.normal_psnr_db},

@@ -1,52 +1,138 @@
 #include "solver.hpp"
 
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
 #include <stdexcept>
 
 namespace rilievo {
 
-ConstrainedSystem::ConstrainedSystem(const SparseMatrix& system, std::vector<int> fixed)
-    : fixed_(std::move(fixed)) {
-  const Eigen::Index n = system.rows();
-  // Each unknown's place: its index among the free ones, or −(its index among the fixed) − 1.
-  std::vector<int> slot(n, 0);
-  for (size_t k = 0; k < fixed_.size(); ++k) slot[fixed_[k]] = -static_cast<int>(k) - 1;
-  for (Eigen::Index v = 0; v < n; ++v) {
-    if (slot[v] < 0) continue;
-    slot[v] = static_cast<int>(free_.size());
-    free_.push_back(static_cast<int>(v));
-  }
+namespace {
 
-  std::vector<Eigen::Triplet<double>> free_entries, coupling_entries;
-  for (Eigen::Index c = 0; c < system.outerSize(); ++c) {
-    for (SparseMatrix::InnerIterator it(system, c); it; ++it) {
-      const int row = slot[it.row()], col = slot[c];
-      if (row < 0) continue;
-      if (col >= 0) free_entries.emplace_back(row, col, it.value());
-      else coupling_entries.emplace_back(row, -col - 1, it.value());
+// The system with the rows and columns of `is_fixed` shrunk to a unit diagonal: same pattern,
+// so CHOLMOD's analysis of `system` serves; the fixed unknowns are decoupled and read 0.
+SparseMatrix decoupled(const SparseMatrix& system, const std::vector<bool>& is_fixed) {
+  SparseMatrix matrix = system;
+  std::vector<bool> has_diagonal(is_fixed.size(), false);
+  for (Eigen::Index c = 0; c < matrix.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(matrix, c); it; ++it) {
+      if (it.row() == c) has_diagonal[c] = true;
+      if (is_fixed[it.row()] || is_fixed[c]) it.valueRef() = it.row() == c ? 1.0 : 0.0;
     }
-  }
-  const auto free_count = static_cast<Eigen::Index>(free_.size());
-  free_fixed_.resize(free_count, static_cast<Eigen::Index>(fixed_.size()));
-  free_fixed_.setFromTriplets(coupling_entries.begin(), coupling_entries.end());
-  if (free_count > 0) {
-    SparseMatrix free_block(free_count, free_count);
-    free_block.setFromTriplets(free_entries.begin(), free_entries.end());
-    factor_.emplace(free_block);
-  }
+  // A vertex on no face has no entry at all; its unit diagonal still lies in the factor's pattern.
+  for (size_t v = 0; v < is_fixed.size(); ++v)
+    if (is_fixed[v] && !has_diagonal[v]) matrix.coeffRef(static_cast<Eigen::Index>(v), static_cast<Eigen::Index>(v)) = 1.0;
+  return matrix;
+}
+
+std::vector<bool> membership(const std::vector<int>& indices, Eigen::Index n) {
+  std::vector<bool> member(static_cast<size_t>(n), false);
+  for (const int v : indices) member[v] = true;
+  return member;
+}
+
+}  // namespace
+
+ConstrainedSystem::ConstrainedSystem(const SparseMatrix& system, const CholmodAnalysis& analysis, std::vector<int> fixed)
+    : system_(system),
+      fixed_(std::move(fixed)),
+      is_fixed_(membership(fixed_, system.rows())),
+      factor_(analysis, decoupled(system, is_fixed_)) {}
+
+size_t ConstrainedSystem::difference(const std::vector<int>& fixed) const {
+  std::vector<int> either;
+  std::set_symmetric_difference(fixed_.begin(), fixed_.end(), fixed.begin(), fixed.end(), std::back_inserter(either));
+  return either.size();
 }
 
 Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) const {
-  if (fixed_values.size() != static_cast<Eigen::Index>(fixed_.size()))
+  return solve(rhs, fixed_, fixed_values);
+}
+
+// With F the factored system's free unknowns, G those it leaves free that are fixed now and R
+// those it fixes that are free now: x_F and x_R solve the KKT system
+//   [A_FF  B] [x_F]   [b_F − A_FK·x_K]
+//   [Bᵀ    D] [ y ] = [s            ]     B = [A_FR  E_Gᵀ],  D = [A_RR 0; 0 0],  y = [x_R; λ],
+// with K the unknowns fixed in both and s = [b_R − A_RK·x_K; x_G]. Its Schur complement
+// S = D − Bᵀ·A_FF⁻¹·B is |R| + |G| square, and A_FF⁻¹ comes from the kept factor.
+Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed,
+                                         const Eigen::VectorXd& fixed_values) const {
+  const Eigen::Index n = system_.rows();
+  if (rhs.size() != n) throw std::invalid_argument("one right-hand side value per unknown is needed");
+  if (fixed_values.size() != static_cast<Eigen::Index>(fixed.size()))
     throw std::invalid_argument("one value per fixed unknown is needed");
-  Eigen::VectorXd x(rhs.size());
-  for (size_t k = 0; k < fixed_.size(); ++k) x[fixed_[k]] = fixed_values[k];
-  if (!factor_) return x;
-  Eigen::VectorXd free_rhs(free_.size());
-  for (size_t k = 0; k < free_.size(); ++k) free_rhs[k] = rhs[free_[k]];
-  free_rhs -= free_fixed_ * fixed_values;
-  const Eigen::VectorXd solved = factor_->solve(free_rhs);
-  for (size_t k = 0; k < free_.size(); ++k) x[free_[k]] = solved[k];
+  std::vector<int> newly_fixed, newly_free;
+  std::set_difference(fixed.begin(), fixed.end(), fixed_.begin(), fixed_.end(), std::back_inserter(newly_fixed));
+  std::set_difference(fixed_.begin(), fixed_.end(), fixed.begin(), fixed.end(), std::back_inserter(newly_free));
+
+  Eigen::VectorXd kept_values = Eigen::VectorXd::Zero(n), value_of = Eigen::VectorXd::Zero(n);
+  for (size_t k = 0; k < fixed.size(); ++k) {
+    value_of[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
+    if (is_fixed_[fixed[k]]) kept_values[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
+  }
+  const Eigen::VectorXd reduced = rhs - system_ * kept_values;
+
+  const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
+  const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
+  Eigen::MatrixXd columns = Eigen::MatrixXd::Zero(n, extra + 1);  // [b_F − A_FK·x_K, B]
+  for (Eigen::Index v = 0; v < n; ++v)
+    if (!is_fixed_[v]) columns(v, 0) = reduced[v];
+  for (Eigen::Index j = 0; j < freed; ++j)
+    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+      if (!is_fixed_[it.row()]) columns(it.row(), 1 + j) = it.value();
+  for (Eigen::Index j = freed; j < extra; ++j) columns(newly_fixed[j - freed], 1 + j) = 1.0;
+  const Eigen::MatrixXd solved = factor_.solve(columns);  // [A_FF⁻¹(b_F − A_FK·x_K), A_FF⁻¹·B]
+
+  Eigen::VectorXd x = solved.col(0);
+  if (extra > 0) {
+    // Bᵀ·solved, row by row: B's columns are sparse.
+    Eigen::MatrixXd projected(extra, extra + 1);
+    for (Eigen::Index j = 0; j < freed; ++j) {
+      projected.row(j).setZero();
+      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+        if (!is_fixed_[it.row()]) projected.row(j) += it.value() * solved.row(it.row());
+    }
+    for (Eigen::Index j = freed; j < extra; ++j) projected.row(j) = solved.row(newly_fixed[j - freed]);
+
+    Eigen::MatrixXd schur = -projected.rightCols(extra);
+    Eigen::VectorXd small_rhs(extra);
+    for (Eigen::Index j = 0; j < freed; ++j) {
+      small_rhs[j] = reduced[newly_free[j]];
+      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+        for (Eigen::Index i = 0; i < freed; ++i)
+          if (newly_free[i] == it.row()) schur(i, j) += it.value();
+    }
+    for (Eigen::Index j = freed; j < extra; ++j) small_rhs[j] = value_of[newly_fixed[j - freed]];
+    small_rhs -= projected.col(0);
+
+    // The freed unknowns' rows are of the system's scale, the newly fixed ones' of its inverse's:
+    // balanced by the diagonal before the pivoted LU, which is judged by its residual (a rank
+    // test would mistake the spread of scales for a rank deficiency).
+    Eigen::VectorXd balance(extra);
+    for (Eigen::Index j = 0; j < extra; ++j) {
+      const double d = std::abs(schur(j, j));
+      balance[j] = d > 0.0 && std::isfinite(d) ? 1.0 / std::sqrt(d) : 1.0;
+    }
+    const Eigen::MatrixXd balanced = balance.asDiagonal() * schur * balance.asDiagonal();
+    const Eigen::VectorXd balanced_rhs = balance.cwiseProduct(small_rhs);
+    const Eigen::VectorXd z = balanced.fullPivLu().solve(balanced_rhs);
+    const double residual = (balanced * z - balanced_rhs).norm();
+    if (!z.allFinite() || residual > 1e-6 * (balanced_rhs.norm() + balanced.norm() * z.norm()))
+      throw std::runtime_error("the constrained system is not positive definite");
+    const Eigen::VectorXd y = balance.cwiseProduct(z);
+    x -= solved.rightCols(extra) * y;
+    for (Eigen::Index j = 0; j < freed; ++j) x[newly_free[j]] = y[j];
+  }
+  for (size_t k = 0; k < fixed.size(); ++k) x[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
   return x;
+}
+
+Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<int>& fixed,
+                                  const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) {
+  const CholmodAnalysis analysis(system);
+  return ConstrainedSystem(system, analysis, fixed).solve(rhs, fixed_values);
 }
 
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {

@@ -4,27 +4,43 @@
 #include "cholmod_factor.hpp"
 #include "operators.hpp"
 
-#include <optional>
 #include <vector>
 
 namespace rilievo {
 
+// A symmetric positive definite system A·x = b with some unknowns fixed (hard constraints),
+// factored once for one fixed set and solved for any right-hand side, fixed values — and fixed
+// set. The factored matrix keeps A's whole pattern (a fixed unknown's row and column shrink to
+// its diagonal), so the factorizations of every fixed set share one CHOLMOD analysis. A solve
+// with another fixed set goes through a Schur complement on the kept factor: each unknown fixed
+// or freed relative to the factored set costs one more column of a block solve, and the answer
+// is the one a factorization of that set would give, to rounding.
 class ConstrainedSystem {
  public:
-  // `system` is n×n symmetric; `fixed` lists the constrained unknowns (ascending, unique).
-  ConstrainedSystem(const SparseMatrix& system, std::vector<int> fixed);
+  // `fixed` ascending and unique; `system` and `analysis` (made from `system`) must outlive this.
+  ConstrainedSystem(const SparseMatrix& system, const CholmodAnalysis& analysis, std::vector<int> fixed);
 
-  // Minimizer with x[fixed[k]] = fixed_values[k]: solves A_ff·x_f = b_f − A_fc·x_c.
+  // Minimizer of ½xᵀAx − bᵀx with x[fixed[k]] = fixed_values[k], for this system's fixed set or
+  // any other (ascending, unique).
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) const;
+  Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed,
+                        const Eigen::VectorXd& fixed_values) const;
 
+  // How many unknowns are fixed in one of the sets and free in the other: the extra columns a
+  // solve with `fixed` costs.
+  size_t difference(const std::vector<int>& fixed) const;
   const std::vector<int>& fixed() const { return fixed_; }
 
  private:
+  const SparseMatrix& system_;
   std::vector<int> fixed_;
-  std::vector<int> free_;
-  SparseMatrix free_fixed_;  // A_fc
-  std::optional<CholmodFactor> factor_;
+  std::vector<bool> is_fixed_;
+  CholmodFactor factor_;
 };
+
+// One-off: analyses, factors and solves (tests, benchmark).
+Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<int>& fixed,
+                                  const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values);
 
 // The bi-Laplacian of the paper's eq. 3.7 with L = M⁻¹K, minimizing ‖L·d − M⁻¹·div g‖ in the
 // mass norm, plus λ times the first-order energy ‖∇d − g‖²:

@@ -1,5 +1,8 @@
 #include "weld.hpp"
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <array>
 #include <map>
 
@@ -32,6 +35,24 @@ Welding weld_coincident(const Mesh& mesh) {
   weld.surface.faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
   for (size_t f = 0; f < kept.size(); ++f) weld.surface.faces.row(static_cast<Eigen::Index>(f)) = kept[f];
   return weld;
+}
+
+int leave_out_slivers(Mesh& surface) {
+  constexpr double smallest_sine = 1e-5;
+  const Vertices& v = surface.vertices;
+  std::vector<Eigen::Vector3i> kept;
+  kept.reserve(static_cast<size_t>(surface.faces.rows()));
+  for (Eigen::Index f = 0; f < surface.faces.rows(); ++f) {
+    const Eigen::Vector3d a = v.row(surface.faces(f, 0)), b = v.row(surface.faces(f, 1)), c = v.row(surface.faces(f, 2));
+    std::array<double, 3> side{(b - c).norm(), (c - a).norm(), (a - b).norm()};
+    std::sort(side.begin(), side.end());
+    // sin of the smallest angle = twice the area over the product of the two longer sides.
+    if ((b - a).cross(c - a).norm() > smallest_sine * side[1] * side[2]) kept.push_back(surface.faces.row(f));
+  }
+  const int left_out = static_cast<int>(surface.faces.rows()) - static_cast<int>(kept.size());
+  surface.faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (size_t f = 0; f < kept.size(); ++f) surface.faces.row(static_cast<Eigen::Index>(f)) = kept[f];
+  return left_out;
 }
 
 }  // namespace rilievo

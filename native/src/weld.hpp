@@ -17,4 +17,10 @@ struct Welding {
 
 Welding weld_coincident(const Mesh& mesh);
 
+// Leaves out of `surface` the faces so thin (an angle under 1e-5 rad, zero area included) that
+// their cotangent weights would be unbounded: bounding them instead would make the stiffness
+// indefinite. A vertex on such faces only is then on no face and keeps its located depth.
+// Returns how many were left out.
+int leave_out_slivers(Mesh& surface);
+
 }  // namespace rilievo

@@ -162,9 +162,73 @@ def _(args):
     assert not np.allclose(before, after), "Live did not re-solve"
     assert abs(json.loads(relief["rilievo_report"])["quality"]["depth_ratio"]) > 0
     bpy.context.view_layer.objects.active = relief
-    assert bpy.ops.rilievo.resolve() == {"FINISHED"}  # the same handles, α 0.25, solved afresh
-    assert np.allclose(world_vertices(relief), after, atol=1e-5), "Live and a fresh solve disagree"
-    settings.live = False
+    from rilievo import operators
+    kept = operators.LIVE_SOLVERS[relief["rilievo_solver"]].solver
+    # An artist's edit of the groups: Re-solve updates the kept solver instead of starting again.
+    taken = set().union(*(group_members(relief, g) for g in ("rilievo_back", "rilievo_attach", "rilievo_connect")))
+    relief.vertex_groups["rilievo_back"].add([next(v for v in range(len(relief.data.vertices)) if v not in taken)],
+                                            1.0, "REPLACE")
+    assert bpy.ops.rilievo.resolve() == {"FINISHED"}
+    assert operators.LIVE_SOLVERS[relief["rilievo_solver"]].solver is kept, "Re-solve did not use the kept solver"
+    updated = world_vertices(relief)
+    assert not np.allclose(updated, after), "the edited handle changed nothing"
+    settings.live = False  # lets the kept solvers go: the next Re-solve starts afresh
+    assert not operators.LIVE_SOLVERS
+    assert bpy.ops.rilievo.resolve() == {"FINISHED"}  # the same handles and α 0.25, solved afresh
+    assert np.allclose(world_vertices(relief), updated, atol=1e-5), "the kept solver and a fresh solve disagree"
+
+
+def print3d_toolbox_counts(obj):
+    """The 3D-Print Toolbox's non-manifold and intersection counts, when Blender bundles it (3.4 does;
+    in 4.2+ it is an extension, not in the bpy module)."""
+    import addon_utils
+    if not any(module.__name__ == "object_print3d_utils" for module in addon_utils.modules()):
+        return None
+    addon_utils.enable("object_print3d_utils", default_set=True)
+    from object_print3d_utils import report
+    bpy.context.view_layer.objects.active = obj
+    counts = {}
+    for check_operator in (bpy.ops.mesh.print3d_check_solid, bpy.ops.mesh.print3d_check_intersect):
+        assert check_operator() == {"FINISHED"}
+        for text, (_kind, elements) in report.info():
+            counts[text.split(":")[0]] = len(elements)
+    return counts
+
+
+@check("make printable: one closed solid at the asked size and depth, flat back, the 3D-Print Toolbox passes, STL")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    stl = os.path.join(tempfile.mkdtemp(), "suzanne.stl")
+    assert bpy.ops.rilievo.make_printable(width_mm=80.0, depth_mm=10.0, base_mm=3.0, margin_mm=4.0, dpi=40.0,
+                                          export_path=stl) == {"FINISHED"}
+    solid = bpy.data.objects["Suzanne_printable"]
+    co = np.empty(len(solid.data.vertices) * 3)
+    solid.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    assert abs(co[:, 2].min() + 3.0) < 1e-5 and np.all((co[:, 2] > -1e-5) | (np.abs(co[:, 2] + 3.0) < 1e-5)), "back not flat"
+    assert abs(co[:, 2].max() - 10.0) < 0.01, f"depth {co[:, 2].max()}"
+    assert abs(np.ptp(co[:, 0]) - 88.0) < 0.088, f"width {np.ptp(co[:, 0])}"
+    import bmesh
+    mesh = bmesh.new()
+    mesh.from_mesh(solid.data)
+    assert all(edge.is_manifold for edge in mesh.edges) and all(v.is_manifold for v in mesh.verts), "not manifold"
+    mesh.free()
+    counts = print3d_toolbox_counts(solid)
+    print("3D-Print Toolbox:", "not bundled with this Blender" if counts is None else counts)
+    if counts is not None:
+        assert counts and all(count == 0 for count in counts.values()), f"3D-Print Toolbox: {counts}"
+    assert os.path.getsize(stl) == 84 + 50 * len(solid.data.polygons), "the STL is not the solid"
+    printed = json.loads(solid["rilievo_print"])
+    assert abs(printed["width_mm"] - 80.0) < 0.08
+
+
+@check("make printable without a base, or exporting where it cannot write: refused, nothing made")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    expect_refused(bpy.ops.rilievo.make_printable, "base plate", base_mm=0.0)
+    expect_refused(bpy.ops.rilievo.make_printable, "cannot", base_mm=2.0, dpi=20.0,
+                   export_path="/nonexistent-folder/suzanne.stl")
+    expect_refused(bpy.ops.rilievo.make_printable, "more than the model's own depth", depth_mm=1e6, dpi=20.0)
 
 
 @check("no active object: a clear report and no new object")

@@ -269,16 +269,16 @@ TEST(StageSolver, BilaplacianReproducesLinearFunction) {
   // A fourth-order problem needs two boundary rings (value and slope) to pin a linear
   // function down: every free vertex's neighbours are then interior, where K·u = 0.
   const FlatSystem flat = flat_bilaplacian(10, 2);
-  const ConstrainedSystem system(flat.system, flat.fixed);
-  const Eigen::VectorXd x = system.solve(Eigen::VectorXd::Zero(flat.mesh.vertices.rows()),
-                                         values_at(flat.mesh, flat.fixed));
+  const Eigen::VectorXd x = solve_constrained(flat.system, flat.fixed, Eigen::VectorXd::Zero(flat.mesh.vertices.rows()),
+                                              values_at(flat.mesh, flat.fixed));
   for (Eigen::Index v = 0; v < x.size(); ++v)
     EXPECT_NEAR(x[v], plane_function(flat.mesh.vertices(v, 0), flat.mesh.vertices(v, 1)), 1e-9) << "vertex " << v;
 }
 
 TEST(StageSolver, SolveHonoursFixedValuesAndFreeRows) {
   const FlatSystem flat = flat_bilaplacian(10, 1);
-  const ConstrainedSystem system(flat.system, flat.fixed);
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem system(flat.system, analysis, flat.fixed);
   EXPECT_EQ(system.fixed(), flat.fixed);
   std::mt19937 random(5);
   std::normal_distribution<double> normal;
@@ -308,20 +308,55 @@ TEST(StageSolver, ResolveMatchesFreshSystem) {
   const Eigen::VectorXd fixed_a = Eigen::VectorXd::LinSpaced(m, -1.0, 1.0);
   const Eigen::VectorXd fixed_b = Eigen::VectorXd::LinSpaced(m, 0.5, 0.2);
 
-  const ConstrainedSystem reused(flat.system, flat.fixed);
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem reused(flat.system, analysis, flat.fixed);
   const Eigen::VectorXd first = reused.solve(rhs_a, fixed_a);
   const Eigen::VectorXd second = reused.solve(rhs_b, fixed_b);
-  const Eigen::VectorXd fresh = ConstrainedSystem(flat.system, flat.fixed).solve(rhs_b, fixed_b);
+  const Eigen::VectorXd fresh = solve_constrained(flat.system, flat.fixed, rhs_b, fixed_b);
   EXPECT_LT((second - fresh).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + fresh.cwiseAbs().maxCoeff()));
   EXPECT_GT((first - second).cwiseAbs().maxCoeff(), 1e-3);  // the two right-hand sides do differ
   // And solving the first again still gives the first answer.
   EXPECT_LT((reused.solve(rhs_a, fixed_a) - first).cwiseAbs().maxCoeff(), 1e-14 * (1.0 + first.cwiseAbs().maxCoeff()));
 }
 
+TEST(StageSolver, AnotherFixedSetOnTheKeptFactorMatchesItsOwnFactorization) {
+  // The outer ring fixed and factored; then solved with 12 of those freed and 15 interior
+  // unknowns fixed instead, through the Schur complement: it must be what factoring that set gives.
+  const FlatSystem flat = flat_bilaplacian(14, 1);
+  const Eigen::Index n = flat.mesh.vertices.rows();
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem kept(flat.system, analysis, flat.fixed);
+  std::vector<int> other(flat.fixed.begin() + 12, flat.fixed.end());
+  for (int v = 0; v < n && other.size() < flat.fixed.size() + 3; ++v)
+    if (!std::binary_search(flat.fixed.begin(), flat.fixed.end(), v) && v % 7 == 3) other.push_back(v);
+  std::sort(other.begin(), other.end());
+  EXPECT_EQ(kept.difference(other), 12u + 15u);
+
+  Eigen::VectorXd rhs(n);
+  for (Eigen::Index v = 0; v < n; ++v) rhs[v] = std::sin(0.37 * v) + 0.1;
+  const Eigen::VectorXd values = Eigen::VectorXd::LinSpaced(static_cast<Eigen::Index>(other.size()), -0.5, 1.5);
+  const Eigen::VectorXd updated = kept.solve(rhs, other, values);
+  const Eigen::VectorXd fresh = solve_constrained(flat.system, other, rhs, values);
+  EXPECT_LT((updated - fresh).cwiseAbs().maxCoeff(), 1e-10 * fresh.cwiseAbs().maxCoeff());
+  // Not the kept set's answer: the difference matters.
+  const Eigen::VectorXd own = kept.solve(rhs, values_at(flat.mesh, flat.fixed));
+  EXPECT_GT((updated - own).cwiseAbs().maxCoeff(), 1e-3 * fresh.cwiseAbs().maxCoeff());
+}
+
+TEST(StageSolver, FreeingEveryConstraintIsRefused) {
+  // The bi-Laplacian alone leaves constants and linear functions free: nothing fixed is singular.
+  const FlatSystem flat = flat_bilaplacian(6, 1);
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem kept(flat.system, analysis, flat.fixed);
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Ones(flat.mesh.vertices.rows());
+  EXPECT_THROW(kept.solve(rhs, {}, Eigen::VectorXd()), std::runtime_error);
+}
+
 TEST(StageSolver, AllFixedNeedsNoFactor) {
   const FlatSystem flat = flat_bilaplacian(3, 10);
   ASSERT_EQ(flat.fixed.size(), static_cast<size_t>(flat.mesh.vertices.rows()));
-  const ConstrainedSystem system(flat.system, flat.fixed);
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem system(flat.system, analysis, flat.fixed);
   const Eigen::VectorXd values = values_at(flat.mesh, flat.fixed);
   const Eigen::VectorXd x = system.solve(Eigen::VectorXd::Zero(values.size()), values);
   EXPECT_EQ(x, values);
@@ -329,7 +364,8 @@ TEST(StageSolver, AllFixedNeedsNoFactor) {
 
 TEST(StageSolver, WrongNumberOfFixedValuesIsRejected) {
   const FlatSystem flat = flat_bilaplacian(4, 1);
-  const ConstrainedSystem system(flat.system, flat.fixed);
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem system(flat.system, analysis, flat.fixed);
   EXPECT_THROW(system.solve(Eigen::VectorXd::Zero(flat.mesh.vertices.rows()), Eigen::VectorXd::Zero(1)),
                std::invalid_argument);
 }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <Eigen/Geometry>
 
@@ -268,6 +269,55 @@ TEST(Pipeline, ResolveAlphaKeepsHandlesAndFactorization) {
   // The matrix does not depend on α: only guard rounds may factor again.
   EXPECT_LE(solver.factorizations(), factored + flatter.guard_rounds);
   EXPECT_THROW(solver.resolve_alpha(0.0, std::nullopt), InputError);
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+// Ten back handles added and ten removed, as an artist would in Blender.
+HandleSets edited(const HandleSets& handles, const Relief& relief) {
+  HandleSets changed = handles;
+  const size_t from_back = std::min<size_t>(10, changed.back.size());
+  changed.back.erase(changed.back.begin(), changed.back.begin() + from_back);
+  changed.attaching.erase(changed.attaching.begin(), changed.attaching.begin() + (10 - from_back));
+  std::vector<int> order(static_cast<size_t>(relief.depth.size()));
+  for (size_t v = 0; v < order.size(); ++v) order[v] = static_cast<int>(v);
+  // The deepest vertices of the located model, not yet handles: where a back handle goes.
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return relief.located(a, 2) < relief.located(b, 2); });
+  std::set<int> taken(handles.back.begin(), handles.back.end());
+  taken.insert(handles.attaching.begin(), handles.attaching.end());
+  taken.insert(handles.connection.begin(), handles.connection.end());
+  int added = 0;
+  for (size_t k = 0; k < order.size() && added < 10; k += 7)
+    if (!taken.count(order[k])) changed.back.push_back(order[k]), ++added;
+  std::sort(changed.back.begin(), changed.back.end());
+  return changed;
+}
+
+TEST(Pipeline, ResolveHandlesUpdatesAKeptFactorizationAndMatchesAFreshRun) {
+  const Mesh mesh = shapes::skeleton(3);  // large enough that a block solve of 21 columns pays
+  ReliefSolver solver(mesh, ReliefParams{});
+  ASSERT_GE(solver.relief().handles.back.size() + solver.relief().handles.attaching.size(), 20u);
+  const HandleSets changed = edited(solver.relief().handles, solver.relief());
+  ASSERT_NE(changed.back, solver.relief().handles.back);
+  ASSERT_EQ(changed.back.size() + changed.attaching.size(),
+            solver.relief().handles.back.size() + solver.relief().handles.attaching.size());
+  const int factored = solver.factorizations();
+  const Relief& updated = solver.resolve_handles(changed);
+  EXPECT_EQ(updated.handles.back, changed.back);
+  // Twenty handles changed: a block solve on the kept unguarded factorization, not a new one;
+  // the guard rounds after it may factor.
+  EXPECT_LE(solver.factorizations(), factored + updated.guard_rounds);
+  const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
+  EXPECT_EQ(updated.guards, fresh.guards);
+  EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
+  // The handles did change the result.
+  EXPECT_GT((updated.depth - ReliefSolver(mesh, ReliefParams{}).relief().depth).cwiseAbs().maxCoeff(),
+            1e-6 * fresh.depth.cwiseAbs().maxCoeff());
+  EXPECT_THROW(solver.resolve_handles(HandleSets{{static_cast<int>(mesh.vertices.rows())}, {}, {}}), InputError);
 }
 
 }  // namespace

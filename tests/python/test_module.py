@@ -106,6 +106,51 @@ def test_solver_resolves_alpha_with_the_same_handles():
         solver.resolve_alpha(1.5)
 
 
+def test_solver_resolves_edited_handles_like_a_fresh_run():
+    vertices, faces = bumps(40)
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    handles = {name: ids.tolist() for name, ids in solver.relief()["handles"].items()}
+    deepest = np.argsort(vertices[:, 2])
+    taken = set().union(*handles.values())
+    handles["back"] = sorted(set(handles["back"][3:]) | {int(v) for v in deepest[:40:4] if int(v) not in taken})
+    edited = solver.resolve_handles(handles)
+    assert edited["handles"]["back"].tolist() == handles["back"]
+    fresh = _rilievo.make_relief(vertices, faces, handles)
+    assert np.allclose(edited["depth"], fresh["depth"], rtol=0, atol=1e-8 * np.abs(fresh["depth"]).max())
+    with pytest.raises(ValueError, match="does not exist"):
+        solver.resolve_handles({"back": [len(vertices)]})
+    with pytest.raises(ValueError, match="dict"):
+        solver.resolve_handles(None)
+
+
+def test_make_printable_gives_a_sized_relief_a_solid_and_a_height_map(tmp_path):
+    vertices, faces = bumps(30)
+    made = _rilievo.make_printable(vertices, faces, width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0,
+                                   samples=64, alpha=0.5)
+    relief = made["relief"]
+    assert relief.shape == vertices.shape
+    assert abs(np.ptp(relief[:, 0]) - 50.0) < 0.05
+    assert abs(relief[:, 2].max() - 4.0) < 4e-3
+    solid, solid_faces = made["solid_vertices"], made["solid_faces"]
+    assert solid_faces.dtype == np.int32 and solid_faces.shape[1] == 3 and len(solid_faces) > 0
+    assert solid[:, 2].min() == -2.0 and abs(solid[:, 2].max() - 4.0) < 4e-3
+    # Closed: every edge is shared by exactly two faces, once in each direction.
+    edges = np.concatenate([solid_faces[:, [0, 1]], solid_faces[:, [1, 2]], solid_faces[:, [2, 0]]])
+    directed = {tuple(e) for e in edges.tolist()}
+    assert len(directed) == len(edges) and all((b, a) in directed for a, b in directed)
+    height_map = made["height_map"]
+    assert height_map.dtype == np.uint16 and height_map.max() == 65535 and height_map[0, 0] == 0
+    assert made["report"]["print"]["depth_fit"]["solves"] >= 1
+    _rilievo.write_mesh(str(tmp_path / "solid.stl"), solid, solid_faces)
+    _rilievo.write_height_map(str(tmp_path / "map.png"), height_map)
+    assert (tmp_path / "solid.stl").stat().st_size == 84 + 50 * len(solid_faces)  # binary STL
+    assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="base thickness"):
+        _rilievo.make_printable(vertices, faces, base_mm=-1.0)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        _rilievo.make_printable(vertices, faces, base_thickness=1.0)
+
+
 def test_the_gil_is_released_while_the_engine_works():
     vertices, faces = bumps(120)
     ticks = 0

@@ -59,6 +59,9 @@ struct SolveParams {
   // target gradients drift; below that scale the bi-Laplacian rules and handles stay cusp-free.
   // 0 is the paper's pure bi-Laplacian. Not used by the `laplacian` baseline.
   double gradient_weight = 300.0;
+  // A mesh whose estimated peak memory (resources.hpp) exceeds this is refused before any work;
+  // 0 is the memory available when the run starts.
+  double memory_limit_bytes = 0.0;
 };
 
 enum class OutputFrame { Relief, Input };

@@ -24,12 +24,27 @@ struct Quality {
   double connection_stretch = 0.0;  // farthest apart a pair of touching parts ends, in ε
 };
 
+// What the input's mesh is like, and what was done about it (see hygiene.cpp).
+struct MeshHygiene {
+  int unreferenced_vertices = 0;  // on no face: ignored, keep their index and located depth
+  int degenerate_faces = 0;       // naming one position twice (repeated or coincident corners): dropped
+  int zero_area_faces = 0;        // area 0 to rounding
+  int slivers_left_out = 0;       // an angle under 1e-5 rad (zero-area ones too): left out of the solve
+  int needle_faces = 0;           // smallest angle under 1°, above that: kept
+  int non_manifold_edges = 0;     // shared by more than two faces: tolerated
+  int non_manifold_vertices = 0;  // whose faces form more than one fan: tolerated
+  int inconsistent_edges = 0;     // whose two faces run it the same way: tolerated (normals per part)
+  int boundary_edges = 0;
+  int holes = 0;                  // boundary loops: tolerated
+};
+
 struct InputSummary {
   int vertices = 0;
   int faces = 0;
   int parts = 0;
   int welded_vertices = 0;    // vertices at the position of an earlier one, joined for the solve
   double depth_extent = 0.0;  // along the view, input units
+  MeshHygiene hygiene;
 };
 
 struct PartSummary {
@@ -53,6 +68,7 @@ struct Relief {
   std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
   std::vector<int> anchors;  // per part without handles, the vertex that fixes its depth
   int guard_rounds = 0;
+  double residual = 0.0;  // of the last solve's free rows, relative: checked below 1e-8
   double beta = 0.0;     // as resolved
   double epsilon = 0.0;  // as resolved, input units
   ReliefParams params;
@@ -62,6 +78,10 @@ struct Relief {
   std::vector<StageTime> seconds;
   double total_seconds = 0.0;
 };
+
+// What a run would start from, without running it (--dry-run): counts, parts, depth extent and
+// hygiene. Throws InputError for what a run would refuse.
+InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params);
 
 // Called after each stage, with its name and wall time.
 using ProgressFn = std::function<void(const std::string& stage, double seconds)>;
@@ -73,8 +93,9 @@ Relief make_relief(const Mesh& mesh, const ReliefParams& params,
                    const std::optional<HandleSets>& handles = std::nullopt,
                    const ProgressFn& progress = {});
 
-// Keeps everything that depends only on the mesh, the view and the handles — operators and the
-// factorized system — so a change of β re-solves with a new right-hand side only.
+// Keeps everything that depends only on the mesh and the view — operators, the system's analysis
+// and its factorizations — so a change of α or β re-solves with a new right-hand side, and a
+// change of a few handles with a small update of a kept factorization.
 class ReliefSolver {
  public:
   ReliefSolver(const Mesh& mesh, const ReliefParams& params,
@@ -92,7 +113,12 @@ class ReliefSolver {
   // targets, not the matrix, so the kept factorization serves. The result equals a fresh run
   // given these handles.
   const Relief& resolve_alpha(double alpha, std::optional<double> beta);
-  int factorizations() const;  // how many times the system was factored so far
+  // Re-solves with other handle sets (the input's vertex indices, as an artist edited them),
+  // keeping α and β: the operators, the analysis and the factorizations serve, and a few handles
+  // added or removed cost a few columns of a block solve on a kept factorization instead of a
+  // factorization. The result equals a fresh run given these handles.
+  const Relief& resolve_handles(const HandleSets& handles);
+  int factorizations() const;  // numeric factorizations of the system so far
 
  private:
   struct State;

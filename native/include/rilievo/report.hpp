@@ -7,6 +7,7 @@
 namespace rilievo {
 
 nlohmann::json report_json(const Relief& relief);
+nlohmann::json input_json(const InputSummary& input);  // the report's "input"
 nlohmann::json handles_json(const HandleSets& handles);
 
 }  // namespace rilievo

@@ -1,0 +1,13 @@
+#pragma once
+// The input's mesh, inspected before the pipeline: what it holds that a clean manifold would not,
+// counted for the report. The welded surface (weld.hpp) is what is inspected for edges and fans,
+// so seams that only repeat vertices do not count as holes.
+#include "weld.hpp"
+
+#include <rilievo/relief.hpp>
+
+namespace rilievo {
+
+MeshHygiene inspect_mesh(const Mesh& input, const Welding& weld);
+
+}  // namespace rilievo

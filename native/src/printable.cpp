@@ -1,0 +1,345 @@
+// Exact depth, physical size, the plate solid and the height map.
+//
+// The solid is the relief's front envelope — its highest surface above each point of the plane,
+// sampled on a regular grid — over the plate's outline, closed by vertical walls and a flat back
+// at −T. Built that way it is closed, manifold and free of self-intersections whatever the
+// relief's own mesh is (open, multi-part, overlapping parts), which a Boolean union of the raw
+// relief with a slab cannot promise. What it gives up is every undercut: the solid is what a
+// three-axis mill or a print seen from the front makes of the relief.
+#include "png_image.hpp"
+#include "raster.hpp"
+
+#include <rilievo/printable.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace rilievo {
+
+namespace {
+
+std::string number(double value) {
+  std::ostringstream text;
+  text.precision(4);
+  text << value;
+  return text.str();
+}
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw InputError(message);
+}
+
+}  // namespace
+
+void validate_print_params(const PrintParams& p) {
+  if (p.depth) require(std::isfinite(*p.depth) && *p.depth > 0.0, "the depth must be a positive number");
+  if (p.width_mm) require(std::isfinite(*p.width_mm) && *p.width_mm > 0.0, "the width must be a positive number of mm");
+  if (p.height_mm) require(std::isfinite(*p.height_mm) && *p.height_mm > 0.0, "the height must be a positive number of mm");
+  require(std::isfinite(p.base_mm) && p.base_mm >= 0.0, "the base thickness must be a number of mm >= 0");
+  require(std::isfinite(p.margin_mm) && p.margin_mm >= 0.0, "the margin must be a number of mm >= 0");
+  if (p.dpi) require(std::isfinite(*p.dpi) && *p.dpi > 0.0 && *p.dpi <= 10000.0, "dpi must be in (0, 10000]");
+  if (p.samples) require(*p.samples >= 8 && *p.samples <= 16384, "the sample count must be in [8, 16384]");
+  require(!(p.dpi && p.samples), "give dpi or a sample count, not both");
+}
+
+Outline parse_outline(const std::string& name) {
+  if (name == "rectangle") return Outline::Rectangle;
+  if (name == "silhouette") return Outline::Silhouette;
+  throw InputError("unknown outline '" + name + "' (rectangle or silhouette)");
+}
+
+DepthFit fit_depth(ReliefSolver& solver, double depth) {
+  require(std::isfinite(depth) && depth > 0.0, "the depth must be a positive number");
+  if (solver.relief().params.output_frame != OutputFrame::Relief)
+    throw std::logic_error("fit_depth needs a relief in the relief frame");
+  const double own = solver.relief().input.depth_extent;
+  require(depth <= own, "a depth of " + number(depth) + " is more than the model's own depth (" + number(own) +
+                            " along the view): a relief cannot be deeper than its model");
+  const std::optional<double> beta = solver.relief().params.enhance.beta;
+  const auto height = [](const Relief& r) { return r.vertices.col(2).maxCoeff(); };
+
+  // Height grows with α (not strictly: auto β steps at α = 0.6, and the active set may change):
+  // regula falsi on f(α) = height − depth with the Illinois correction, inside a bracket that
+  // falls back to bisection; before the bracket closes, a proportional step.
+  constexpr double tolerance = 5e-4;
+  DepthFit fit;
+  double alpha = solver.relief().params.locate.alpha, h = height(solver.relief()), f = h - depth;
+  double low = 0.0, f_low = -depth, high = 1.0;
+  std::optional<double> f_high;
+  int kept_side = 0;  // which end the last step replaced: −1 low, +1 high
+  for (int step = 0; step < 16 && std::abs(f) > tolerance * depth; ++step) {
+    if (f < 0.0) {
+      if (alpha >= 1.0) break;  // the most the model gives
+      low = alpha, f_low = f;
+      if (kept_side == -1 && f_high) *f_high *= 0.5;
+      kept_side = -1;
+    } else {
+      high = alpha, f_high = f;
+      if (kept_side == 1) f_low *= 0.5;
+      kept_side = 1;
+    }
+    double next = f_high ? low - f_low * (high - low) / (*f_high - f_low) : std::min(1.0, alpha * depth / std::max(h, 1e-300));
+    if (!(next > low && (next < high || (!f_high && next == 1.0)))) next = 0.5 * (low + high);
+    alpha = next;
+    h = height(solver.resolve_alpha(alpha, beta));
+    f = h - depth;
+    ++fit.solves;
+  }
+  fit.correction = depth / h;
+  require(fit.correction < 1.05, "the relief rises at most " + number(h) + " above the plane (at alpha = 1); a depth of " +
+                                     number(depth) + " would exaggerate it");
+  fit.alpha = alpha;
+  fit.vertices = solver.relief().vertices;
+  fit.vertices.col(2) *= fit.correction;
+  return fit;
+}
+
+namespace {
+
+// The front envelope sampled on the plate's grid: sample (i, j) at (x[i], y[j]).
+struct FrontSamples {
+  int nx = 0, ny = 0;
+  std::vector<double> x, y;
+  std::vector<double> height;     // above the plane, 0 where nothing of the relief is
+  std::vector<std::uint8_t> above;  // the relief covers this sample at or above the plane
+  double step = 0.0;
+  size_t at(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
+};
+
+FrontSamples sample_front(const Mesh& relief, const PrintParams& params) {
+  const Eigen::Vector3d lo = relief.vertices.colwise().minCoeff(), hi = relief.vertices.colwise().maxCoeff();
+  const double margin = params.margin_mm;
+  const double width = hi.x() - lo.x() + 2.0 * margin, height = hi.y() - lo.y() + 2.0 * margin;
+  require(width > 0.0 && height > 0.0, "the relief has no extent across the view to build a plate on");
+  FrontSamples s;
+  s.step = params.dpi ? 25.4 / *params.dpi : std::max(width, height) / (params.samples.value_or(512) - 1);
+  const double nx = std::ceil(width / s.step - 1e-9) + 1.0, ny = std::ceil(height / s.step - 1e-9) + 1.0;
+  require(nx * ny <= 64e6, "the plate needs " + number(nx * ny) + " samples at this resolution, more than 64 million: "
+                           "lower the dpi");
+  s.nx = static_cast<int>(nx);
+  s.ny = static_cast<int>(ny);
+  for (int i = 0; i < s.nx; ++i) s.x.push_back(lo.x() - margin + i * s.step);
+  for (int j = 0; j < s.ny; ++j) s.y.push_back(lo.y() - margin + j * s.step);
+
+  RasterGrid grid;
+  grid.x0 = lo.x() - margin - 0.5 * s.step;
+  grid.y0 = lo.y() - margin - 0.5 * s.step;
+  grid.pixel = s.step;
+  grid.width = s.nx;
+  grid.height = s.ny;
+  const DepthBuffer buffer = rasterize(relief.vertices, relief.faces, grid, Facing::Front);
+  s.height.assign(static_cast<size_t>(s.nx) * s.ny, 0.0);
+  s.above.assign(s.height.size(), 0);
+  for (size_t p = 0; p < s.height.size(); ++p)
+    if (buffer.face[p] >= 0 && buffer.depth[p] >= 0.0) s.height[p] = buffer.depth[p], s.above[p] = 1;
+  // Each vertex above the plane into its sample too: peaks narrower than a sample still count,
+  // and the highest sample is the relief's highest point.
+  for (Eigen::Index v = 0; v < relief.vertices.rows(); ++v) {
+    const double z = relief.vertices(v, 2);
+    if (!(z >= 0.0)) continue;
+    const int i = std::clamp(static_cast<int>(std::lround((relief.vertices(v, 0) - s.x[0]) / s.step)), 0, s.nx - 1);
+    const int j = std::clamp(static_cast<int>(std::lround((relief.vertices(v, 1) - s.y[0]) / s.step)), 0, s.ny - 1);
+    s.height[s.at(i, j)] = std::max(s.height[s.at(i, j)], z);
+    s.above[s.at(i, j)] = 1;
+  }
+  // The outermost samples onto the plate's exact edge: its size is the relief's plus the margins.
+  s.x.back() = hi.x() + margin;
+  s.y.back() = hi.y() + margin;
+  return s;
+}
+
+// Cells (between four samples) the plate covers, with no two meeting at a corner only (that
+// corner would be a non-manifold vertex of the solid).
+std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& params) {
+  const int cx = s.nx - 1, cy = s.ny - 1;
+  std::vector<std::uint8_t> cell(static_cast<size_t>(cx) * cy, 1);
+  if (params.outline == Outline::Silhouette) {
+    // Chamfer distance (steps of 1 and √2 samples) to the nearest sample the relief covers.
+    constexpr double far = 1e300;
+    std::vector<double> distance(s.height.size(), far);
+    for (size_t p = 0; p < distance.size(); ++p)
+      if (s.above[p]) distance[p] = 0.0;
+    const double diagonal = std::sqrt(2.0);
+    const auto relax = [&](int i, int j, int di, int dj, double cost) {
+      const int a = i + di, b = j + dj;
+      if (a >= 0 && b >= 0 && a < s.nx && b < s.ny)
+        distance[s.at(i, j)] = std::min(distance[s.at(i, j)], distance[s.at(a, b)] + cost);
+    };
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i)
+        relax(i, j, -1, 0, 1.0), relax(i, j, 0, -1, 1.0), relax(i, j, -1, -1, diagonal), relax(i, j, 1, -1, diagonal);
+    for (int j = s.ny - 1; j >= 0; --j)
+      for (int i = s.nx - 1; i >= 0; --i)
+        relax(i, j, 1, 0, 1.0), relax(i, j, 0, 1, 1.0), relax(i, j, 1, 1, diagonal), relax(i, j, -1, 1, diagonal);
+    const auto inside = [&](int i, int j) { return distance[s.at(i, j)] * s.step <= params.margin_mm + 1e-9 * s.step; };
+    for (int j = 0; j < cy; ++j)
+      for (int i = 0; i < cx; ++i)
+        cell[static_cast<size_t>(j) * cx + i] = inside(i, j) && inside(i + 1, j) && inside(i, j + 1) && inside(i + 1, j + 1);
+    const auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < cx && j < cy && cell[static_cast<size_t>(j) * cx + i]; };
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int j = 0; j <= cy; ++j)
+        for (int i = 0; i <= cx; ++i) {
+          const bool a = in(i - 1, j - 1), b = in(i, j - 1), c = in(i - 1, j), d = in(i, j);
+          if ((a && d && !b && !c) || (b && c && !a && !d)) {
+            for (const auto& [ci, cj] : {std::pair{i - 1, j - 1}, {i, j - 1}, {i - 1, j}, {i, j}})
+              if (ci >= 0 && cj >= 0 && ci < cx && cj < cy) cell[static_cast<size_t>(cj) * cx + ci] = 1;
+            changed = true;
+          }
+        }
+    }
+  }
+  // One solid: the plate must be one piece.
+  std::vector<int> piece(cell.size(), -1);
+  int pieces = 0;
+  for (size_t start = 0; start < cell.size(); ++start) {
+    if (!cell[start] || piece[start] >= 0) continue;
+    std::vector<size_t> stack{start};
+    piece[start] = pieces;
+    while (!stack.empty()) {
+      const size_t c = stack.back();
+      stack.pop_back();
+      const int i = static_cast<int>(c % cx), j = static_cast<int>(c / cx);
+      for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int a = i + di, b = j + dj;
+        if (a < 0 || b < 0 || a >= cx || b >= cy) continue;
+        const size_t n = static_cast<size_t>(b) * cx + a;
+        if (cell[n] && piece[n] < 0) piece[n] = pieces, stack.push_back(n);
+      }
+    }
+    ++pieces;
+  }
+  require(pieces > 0, "nothing of the relief is above the plane: there is no plate to build");
+  require(pieces == 1, "the silhouette outline falls into " + std::to_string(pieces) +
+                           " pieces: raise the margin or use the rectangle outline");
+  return cell;
+}
+
+}  // namespace
+
+Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map) {
+  validate_print_params(params);
+  validate_mesh(relief_mm);
+  const FrontSamples s = sample_front(relief_mm, params);
+  if (height_map) {
+    const double top = *std::max_element(s.height.begin(), s.height.end());
+    height_map->width = s.nx;
+    height_map->height = s.ny;
+    height_map->pixel_mm = s.step;
+    height_map->pixels.assign(s.height.size(), 0);
+    for (int j = 0; j < s.ny; ++j)
+      for (int i = 0; i < s.nx; ++i) {
+        const double h = top > 0.0 ? s.height[s.at(i, j)] / top : 0.0;
+        height_map->pixels[static_cast<size_t>(s.ny - 1 - j) * s.nx + i] =
+            static_cast<std::uint16_t>(std::lround(65535.0 * std::clamp(h, 0.0, 1.0)));
+      }
+  }
+  if (params.base_mm <= 0.0) return {};
+
+  const std::vector<std::uint8_t> cell = plate_cells(s, params);
+  const int cx = s.nx - 1, cy = s.ny - 1;
+  std::vector<int> top(s.height.size(), -1);
+  std::vector<Eigen::Vector3d> points;
+  const auto corner = [&](int i, int j) {
+    int& index = top[s.at(i, j)];
+    if (index < 0) {
+      index = static_cast<int>(points.size());
+      points.emplace_back(s.x[i], s.y[j], s.height[s.at(i, j)]);
+      points.emplace_back(s.x[i], s.y[j], -params.base_mm);
+    }
+    return index;  // its back twin is index + 1
+  };
+  std::vector<Eigen::Vector3i> triangles;
+  const auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < cx && j < cy && cell[static_cast<size_t>(j) * cx + i]; };
+  for (int j = 0; j < cy; ++j)
+    for (int i = 0; i < cx; ++i) {
+      if (!in(i, j)) continue;
+      const int a = corner(i, j), b = corner(i + 1, j), c = corner(i + 1, j + 1), d = corner(i, j + 1);
+      triangles.emplace_back(a, b, c);  // front, counter-clockwise seen from +z
+      triangles.emplace_back(a, c, d);
+      triangles.emplace_back(a + 1, c + 1, b + 1);  // back, facing −z
+      triangles.emplace_back(a + 1, d + 1, c + 1);
+      // A wall on each side with no cell beyond, along the front's edge p → q.
+      const std::pair<int, int> sides[4][2] = {{{i, j}, {i + 1, j}}, {{i + 1, j}, {i + 1, j + 1}},
+                                               {{i + 1, j + 1}, {i, j + 1}}, {{i, j + 1}, {i, j}}};
+      const std::pair<int, int> beyond[4] = {{i, j - 1}, {i + 1, j}, {i, j + 1}, {i - 1, j}};
+      for (int k = 0; k < 4; ++k) {
+        if (in(beyond[k].first, beyond[k].second)) continue;
+        const int p = corner(sides[k][0].first, sides[k][0].second), q = corner(sides[k][1].first, sides[k][1].second);
+        triangles.emplace_back(q, p, p + 1);
+        triangles.emplace_back(q, p + 1, q + 1);
+      }
+    }
+  Mesh solid;
+  solid.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t k = 0; k < points.size(); ++k) solid.vertices.row(static_cast<Eigen::Index>(k)) = points[k];
+  solid.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
+  for (size_t k = 0; k < triangles.size(); ++k) solid.faces.row(static_cast<Eigen::Index>(k)) = triangles[k];
+  return solid;
+}
+
+Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,
+                         const std::optional<HandleSets>& handles, const ProgressFn& progress) {
+  validate_print_params(print_params);
+  ReliefParams params = relief_params;
+  params.output_frame = OutputFrame::Relief;
+  ReliefSolver solver(mesh, params, handles, progress);
+  const Vertices& first = solver.relief().vertices;
+  const double width = first.col(0).maxCoeff() - first.col(0).minCoeff();
+  const double height = first.col(1).maxCoeff() - first.col(1).minCoeff();
+
+  Printable out;
+  if (print_params.width_mm || print_params.height_mm) {
+    double scale = std::numeric_limits<double>::infinity();
+    if (print_params.width_mm) {
+      require(width > 0.0, "the relief has no width across the view to scale to " + number(*print_params.width_mm) + " mm");
+      scale = std::min(scale, *print_params.width_mm / width);
+    }
+    if (print_params.height_mm) {
+      require(height > 0.0, "the relief has no height across the view to scale to " + number(*print_params.height_mm) + " mm");
+      scale = std::min(scale, *print_params.height_mm / height);
+    }
+    out.mm_per_unit = scale;
+  }
+  Vertices relief_vertices = first;
+  if (print_params.depth) {
+    out.fit = fit_depth(solver, *print_params.depth / out.mm_per_unit);
+    relief_vertices = out.fit->vertices;
+  }
+  out.relief.vertices = relief_vertices * out.mm_per_unit;
+  out.relief.faces = mesh.faces;
+  out.depth_mm = std::max(0.0, out.relief.vertices.col(2).maxCoeff());
+  out.width_mm = width * out.mm_per_unit;
+  out.height_mm = height * out.mm_per_unit;
+  const auto begin = std::chrono::steady_clock::now();
+  out.solid = plate_solid(out.relief, print_params, &out.height_map);
+  if (progress) progress("plate", std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+  out.result = solver.relief();
+  return out;
+}
+
+nlohmann::json print_report(const Printable& p, const PrintParams& params) {
+  nlohmann::json report = {{"mm_per_unit", p.mm_per_unit},
+                           {"depth_mm", p.depth_mm},
+                           {"width_mm", p.width_mm},
+                           {"height_mm", p.height_mm},
+                           {"base_mm", params.base_mm},
+                           {"margin_mm", params.margin_mm},
+                           {"outline", params.outline == Outline::Rectangle ? "rectangle" : "silhouette"},
+                           {"solid", {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}}},
+                           {"height_map", {{"width", p.height_map.width}, {"height", p.height_map.height},
+                                           {"pixel_mm", p.height_map.pixel_mm}}}};
+  if (p.fit)
+    report["depth_fit"] = {{"alpha", p.fit->alpha}, {"solves", p.fit->solves}, {"correction", p.fit->correction}};
+  return report;
+}
+
+void write_height_map(const std::string& path, const HeightMap& map) {
+  write_png_gray16(path, map.width, map.height, map.pixels);
+}
+
+}  // namespace rilievo

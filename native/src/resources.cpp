@@ -1,0 +1,86 @@
+#include <rilievo/mesh.hpp>
+#include <rilievo/resources.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <cstdint>
+#include <sstream>
+
+namespace rilievo {
+
+namespace {
+
+std::string gigabytes(double bytes) {
+  std::ostringstream text;
+  text.precision(3);
+  text << bytes / 1e9 << " GB";
+  return text.str();
+}
+
+}  // namespace
+
+RunEstimate estimate_run(long long vertices) {
+  // The benchmark (README, Speed): 0.78 GB at 100k vertices, 4.0 GB at 500k, 8.2 GB at 1M, and
+  // 3.9 s, 30 s, 60 s. Per vertex 8.6 kB and a fixed 60 MB bound the peaks from above.
+  RunEstimate estimate;
+  estimate.vertices = vertices;
+  estimate.peak_bytes = 60e6 + 8.6e3 * static_cast<double>(vertices);
+  estimate.seconds = 4.0 * std::pow(static_cast<double>(vertices) / 1e5, 1.2);
+  return estimate;
+}
+
+double available_memory_bytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kilobytes = 0.0;
+  std::string unit;
+  while (meminfo >> key >> kilobytes >> unit)
+    if (key == "MemAvailable:") return kilobytes * 1024.0;
+  return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
+void check_memory(const RunEstimate& estimate, double limit_bytes) {
+  const bool given = limit_bytes > 0.0;
+  const double limit = given ? limit_bytes : available_memory_bytes();
+  if (estimate.peak_bytes <= limit) return;
+  throw InputError("a mesh of " + std::to_string(estimate.vertices) + " vertices needs about " +
+                   gigabytes(estimate.peak_bytes) + " of memory, more than the " + gigabytes(limit) +
+                   (given ? " allowed" : " available") + ": simplify it first (--dry-run shows the estimate)");
+}
+
+long long vertex_count_hint(const std::string& path) {
+  std::error_code error;
+  const auto bytes = static_cast<long long>(std::filesystem::file_size(path, error));
+  if (error) return -1;
+  std::ifstream file(path, std::ios::binary);
+  std::string extension = std::filesystem::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (extension == ".stl") {
+    char header[84] = {};
+    file.read(header, sizeof header);
+    std::uint32_t triangles = 0;
+    std::copy(header + 80, header + 84, reinterpret_cast<char*>(&triangles));
+    // Binary only when the size agrees with the count; a closed mesh has half as many vertices.
+    if (file && bytes == 84 + 50 * static_cast<long long>(triangles)) return triangles / 2 + 2;
+    return -1;
+  }
+  std::string line;
+  if (extension == ".ply") {
+    for (int k = 0; k < 64 && std::getline(file, line); ++k) {
+      if (line.rfind("element vertex ", 0) == 0) return std::atoll(line.c_str() + 15);
+      if (line.rfind("end_header", 0) == 0) break;
+    }
+  }
+  if (extension == ".off") {
+    std::string magic;
+    long long vertices = 0;
+    if (file >> magic >> vertices && magic.find("OFF") != std::string::npos) return vertices;
+  }
+  return -1;  // OBJ says nothing before its last line
+}
+
+}  // namespace rilievo
