@@ -15,6 +15,19 @@ endif()
 
 option(RILIEVO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RILIEVO_BUILD_PYTHON "Build the Python module and the Blender add-on package" ON)
+option(RILIEVO_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+set(RILIEVO_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (use a build directory of its own)")
+
+if(RILIEVO_SANITIZE)
+  add_compile_options(-fsanitize=${RILIEVO_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${RILIEVO_SANITIZE})
+endif()
+if(RILIEVO_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "the fuzzers need clang: configure with CXX=clang++ (apt-get install clang libclang-rt-14-dev)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in every library
+endif()
 
 # Every dependency comes from Debian's packages; when one is missing, name the package to install.
 macro(rilievo_require name debian_package)
@@ -68,4 +81,7 @@ if(RILIEVO_BUILD_TESTS)
   rilievo_require(GTest libgtest-dev)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(RILIEVO_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

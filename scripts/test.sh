@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The same set-up as the demo, then every test. CI runs exactly this.
+# The same set-up as the demo, then every test, the sanitizer build and the fuzzers. CI runs exactly this.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RILIEVO_BUILD_DIR:-$root/build}
@@ -8,5 +8,7 @@ build=${RILIEVO_BUILD_DIR:-$root/build}
 "$root/scripts/bpy_venv.sh" "$build/venv"
 RILIEVO_BUILD_DIR=$build "$root/scripts/build.sh" -DRILIEVO_BUILD_TESTS=ON -DRILIEVO_BPY_PYTHON="$build/venv/bin/python"
 
-cd "$build"
-ctest --output-on-failure -j "${RILIEVO_JOBS:-$(nproc)}" --timeout 900
+(cd "$build" && ctest --output-on-failure -j "${RILIEVO_JOBS:-$(nproc)}" --timeout 900)
+
+# The native suite again under ASan + UBSan, and the fuzzers for a minute each.
+RILIEVO_SANITIZE_BUILD_DIR=$build/sanitize "$root/scripts/sanitize.sh"

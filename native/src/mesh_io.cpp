@@ -8,7 +8,10 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <random>
 #include <stdexcept>
 
@@ -43,6 +46,32 @@ void silence_openmesh() {
   omlog().disable();
   omout().disable();
   omerr().disable();
+}
+
+// Text files are scanned for non-finite numbers before OpenMesh reads them: its readers skip
+// or misread such a line in ways that depend on the format (and then name another fault).
+void refuse_non_finite_text(const std::string& path, const std::string& ext) {
+  std::ifstream file(path, std::ios::binary);
+  char head[5] = {};
+  file.read(head, 5);
+  const std::string start(head, static_cast<size_t>(file.gcount()));
+  const bool text = ext == ".obj" || ext == ".off" || (ext == ".ply" && start.rfind("ply", 0) == 0) ||
+                    (ext == ".stl" && start == "solid");
+  if (!text) return;
+  file.clear();
+  file.seekg(0);
+  std::string line;
+  for (long number = 1; std::getline(file, line); ++number) {
+    if (ext == ".ply" && line.rfind("format binary", 0) == 0) return;  // binary data: validation sees it
+    if (ext == ".obj" && line.rfind("v ", 0) != 0) continue;
+    std::istringstream words(line);
+    for (std::string word; words >> word;) {
+      char* end = nullptr;
+      const double value = std::strtod(word.c_str(), &end);
+      if (end != word.c_str() && *end == '\0' && !std::isfinite(value))
+        throw InputError("'" + path + "' line " + std::to_string(number) + " has a non-finite coordinate ('" + word + "')");
+    }
+  }
 }
 
 }  // namespace
@@ -82,6 +111,8 @@ Mesh read_mesh(const std::string& path) {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) throw InputError("cannot open '" + path + "': permission denied or unreadable");
   }
+
+  refuse_non_finite_text(path, extension_of(path));
 
   ArrayImporter importer;
   OpenMesh::IO::Options options;

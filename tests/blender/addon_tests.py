@@ -274,10 +274,16 @@ def _(args):
 @check("unregister leaves nothing behind")
 def _(args):
     import rilievo
+    from rilievo import operators
+    operators.LIVE_SOLVERS["left over"] = None
     rilievo.unregister()
     assert not hasattr(bpy.types.Scene, "rilievo")
     assert not hasattr(bpy.types, "VIEW3D_PT_rilievo")
+    assert not any(hasattr(bpy.types, name) for name in ("RILIEVO_OT_make_relief", "RILIEVO_OT_make_printable"))
+    assert all("rilievo" not in getattr(handler, "__module__", "") for handler in bpy.app.handlers.load_pre)
+    assert not operators.LIVE_SOLVERS, "kept solvers outlived the add-on"
     rilievo.register()
+    assert operators.forget_solvers in bpy.app.handlers.load_pre
 
 
 def main():

@@ -153,7 +153,7 @@ TEST(StageParts, OnePartHasNoConnectionHandles) {
 }
 
 TEST(StageParts, InterpolationReproducesConstants) {
-  const Mesh blob = shapes::blob(1);
+  const Mesh blob = shapes::blob(2);  // 162 vertices: every index below is one of them
   const std::vector<int> sources = {0, 5, 17, 30, 41}, targets = {1, 2, 3, 60, 70, 5};
   const Eigen::VectorXd constant = Eigen::VectorXd::Constant(5, -0.375);
   const Eigen::VectorXd movement = interpolate_movements(blob.vertices, targets, sources, constant);
@@ -161,7 +161,7 @@ TEST(StageParts, InterpolationReproducesConstants) {
 }
 
 TEST(StageParts, InterpolationIsAWeightedMean) {
-  const Mesh blob = shapes::blob(1);
+  const Mesh blob = shapes::blob(2);  // 162 vertices: every index below is one of them
   const std::vector<int> sources = {0, 5, 17, 30, 41}, targets = {1, 2, 3, 60, 70};
   const Eigen::VectorXd values = (Eigen::VectorXd(5) << 0.1, -0.4, 0.7, 0.2, -0.05).finished();
   const Eigen::VectorXd movement = interpolate_movements(blob.vertices, targets, sources, values);
