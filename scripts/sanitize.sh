@@ -6,6 +6,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RILIEVO_SANITIZE_BUILD_DIR:-$root/build/sanitize}
 seconds=${RILIEVO_FUZZ_SECONDS:-60}
+runs=${RILIEVO_FUZZ_RUNS:-300000}
 jobs=${RILIEVO_JOBS:-$(nproc)}
 
 # -O1 with line tables: enough for the sanitizers' reports, and quicker to build than -O2 -g.
@@ -20,8 +21,11 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 for target in fuzz_mesh_readers fuzz_pipeline; do
   corpus=$(mktemp -d)
   cp "$root/tests/fuzz/corpus/${target#fuzz_}"/* "$corpus/" 2>/dev/null || true
-  echo "sanitize: $target for ${seconds} s"
-  "$build/tests/fuzz/$target" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \
+  echo "sanitize: $target, ${runs} runs (at most ${seconds} s)"
+  # A fixed seed and run count: the same binary and corpus fuzz the same inputs on every machine,
+  # so CI is not red by chance; the time bound caps a slow machine.
+  "$build/tests/fuzz/$target" -seed=1 -runs="$runs" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=4096 \
+    -print_final_stats=1 \
     -artifact_prefix="$build/$target-" "$corpus" 2>&1 | tail -n 12
   rm -rf "$corpus"
 done

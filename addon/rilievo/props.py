@@ -5,7 +5,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 def depth_changed(settings, context):
     """With Live on, a change of α or β re-solves the active relief on its kept factorization."""
-    if settings.live:
+    # Operators copy these properties, callback included: only the scene's settings are Live.
+    if isinstance(settings, RilievoSettings) and settings.live:
         from . import operators  # imported here: operators imports this module
         operators.live_resolve(context)
 

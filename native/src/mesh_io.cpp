@@ -9,11 +9,15 @@
 #include <cctype>
 #include <filesystem>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <random>
+#include <set>
 #include <stdexcept>
+#include <vector>
 
 namespace rilievo {
 
@@ -48,6 +52,135 @@ void silence_openmesh() {
   omerr().disable();
 }
 
+// OpenMesh 9.0's PLY reader loops forever on a header that never ends (found by the fuzzer):
+// the header is checked here first, line by line, as the PLY format defines it.
+void refuse_malformed_ply_header(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::string line;
+  const auto malformed = [&](const std::string& why) {
+    return InputError("'" + path + "' is not a valid PLY file: " + why);
+  };
+  std::size_t read = 0;
+  std::string element;
+  std::set<std::string> vertex_xyz;
+  for (long number = 1; std::getline(file, line); ++number) {
+    read += line.size() + 1;
+    if (read > 1 << 20) throw malformed("no end_header in its first megabyte");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    std::vector<std::string> rest;
+    for (std::string word; words >> word;) rest.push_back(word);
+    if (number == 1) {
+      if (keyword != "ply" || !rest.empty()) throw malformed("it does not start with 'ply'");
+      continue;
+    }
+    if (keyword == "end_header") {
+      if (!vertex_xyz.empty() && vertex_xyz.size() < 3) throw malformed("its vertices lack x, y or z");
+      return;
+    }
+    // OpenMesh dereferences the current element for each property: there must be one.
+    if (keyword == "property" && element.empty()) throw malformed("a property before any element");
+    if (keyword == "element" && !rest.empty()) element = rest[0];
+    if (keyword == "property" && element == "vertex" && rest.size() == 2 &&
+        (rest[1] == "x" || rest[1] == "y" || rest[1] == "z"))
+      vertex_xyz.insert(rest[1]);
+    if (keyword == "property" && rest.size() == 4 && rest[1].find("int") == std::string::npos &&
+        rest[1].find("char") == std::string::npos && rest[1].find("short") == std::string::npos)
+      throw malformed("a list counted by a " + rest[1]);
+    static const std::set<std::string> types = {"char",   "uchar",  "short",  "ushort", "int",     "uint",
+                                                "float",  "double", "int8",   "uint8",  "int16",   "uint16",
+                                                "int32",  "uint32", "float32", "float64"};
+    const auto count = [](const std::string& word) {
+      return !word.empty() && word.find_first_not_of("0123456789") == std::string::npos;
+    };
+    const bool known =
+        (keyword == "format" && rest.size() == 2 && rest[1] == "1.0" &&
+         (rest[0] == "ascii" || rest[0] == "binary_little_endian" || rest[0] == "binary_big_endian")) ||
+        keyword == "comment" || keyword == "obj_info" || (keyword == "element" && rest.size() == 2 && count(rest[1])) ||
+        (keyword == "property" && ((rest.size() == 2 && types.count(rest[0])) ||
+                                   (rest.size() == 4 && rest[0] == "list" && types.count(rest[1]) && types.count(rest[2]))));
+    if (!known) throw malformed("header line " + std::to_string(number) + " is not one PLY defines");
+  }
+  throw malformed("its header has no end_header");
+}
+
+// OpenMesh 9.0's OBJ reader aborts on an assertion when a face names no vertex it can use
+// ("f /-1 -2 -3", found by the fuzzer): each face's corners are checked first — v, v/vt, v//vn
+// or v/vt/vn, the vertex index non-zero and, when relative, not before the first vertex.
+void refuse_malformed_obj_face(const std::string& path, long number, std::istringstream& words, long vertices) {
+  int corners = 0;
+  for (std::string word; words >> word; ++corners) {
+    const std::string index = word.substr(0, word.find('/'));
+    char* end = nullptr;
+    // Indices are ints in OpenMesh: ten digits and a sign at most.
+    const bool short_enough = !index.empty() && index.size() <= 11;
+    const long value = short_enough ? std::strtol(index.c_str(), &end, 10) : 0;
+    bool good = short_enough && *end == '\0' && value != 0 && value <= INT32_MAX && (value > 0 || value >= -vertices);
+    for (const char c : word) good = good && (std::isdigit(static_cast<unsigned char>(c)) || c == '/' || c == '-');
+    if (!good)
+      throw InputError("'" + path + "' line " + std::to_string(number) + " has a face corner OBJ does not define ('" +
+                       word + "')");
+  }
+  if (corners < 3)
+    throw InputError("'" + path + "' line " + std::to_string(number) + " has a face of fewer than three corners");
+}
+
+// OpenMesh 9.0's OFF reader takes counts and indices as unsigned and loops for billions of
+// lines, or allocates gigabytes, on a negative one (found by the fuzzer): the whole file's
+// structure is checked first — counts, vertex lines, and faces of 3 to 1000 corners that name
+// existing vertices. Binary OFF is refused.
+void refuse_malformed_off(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  const auto malformed = [&](const std::string& why) { return InputError("'" + path + "' is not a valid OFF file: " + why); };
+  // Line by line, as OpenMesh reads it: the words of the next line that is not blank or a comment.
+  long number = 0;
+  const auto next_line = [&](std::vector<std::string>& words, const char* what) {
+    for (std::string line; std::getline(file, line);) {
+      ++number;
+      std::istringstream text(line.substr(0, line.find('#')));
+      words.clear();
+      for (std::string word; text >> word;) words.push_back(word);
+      if (!words.empty()) return;
+    }
+    throw malformed(std::string("it ends before its ") + what);
+  };
+  const auto whole = [&](const std::string& word, long long most) {
+    return !word.empty() && word.size() <= 12 && word.find_first_not_of("0123456789") == std::string::npos &&
+           std::atoll(word.c_str()) <= most;
+  };
+  const auto numeric = [](const std::string& word) {
+    char* end = nullptr;
+    std::strtod(word.c_str(), &end);
+    return end != word.c_str() && *end == '\0';
+  };
+  std::vector<std::string> words;
+  next_line(words, "header");
+  if (words.size() != 1 || words[0] != "OFF")
+    throw malformed("its first line is not 'OFF' alone (Rilievo reads plain ASCII OFF)");
+  std::error_code error;
+  const auto bytes = static_cast<long long>(std::filesystem::file_size(path, error));
+  next_line(words, "counts");
+  if (words.size() != 3 || !whole(words[0], bytes / 6) || !whole(words[1], bytes / 8) || !whole(words[2], bytes))
+    throw malformed("line " + std::to_string(number) + " is not three counts the file can hold");
+  const long long vertices = std::atoll(words[0].c_str()), faces = std::atoll(words[1].c_str());
+  for (long long v = 0; v < vertices; ++v) {
+    next_line(words, "vertices");
+    if (words.size() < 3 || !std::all_of(words.begin(), words.end(), numeric))
+      throw malformed("line " + std::to_string(number) + " is not a vertex");
+  }
+  for (long long f = 0; f < faces; ++f) {
+    next_line(words, "faces");
+    if (!whole(words[0], 1000) || std::atoll(words[0].c_str()) < 3 ||
+        static_cast<long long>(words.size()) < 1 + std::atoll(words[0].c_str()))
+      throw malformed("line " + std::to_string(number) + " is not a face of 3 to 1000 corners");
+    for (long long k = 1; k <= std::atoll(words[0].c_str()); ++k)
+      if (!whole(words[k], vertices - 1))
+        throw malformed("line " + std::to_string(number) + " names a vertex the file does not have");
+  }
+}
+
 // Text files are scanned for non-finite numbers before OpenMesh reads them: its readers skip
 // or misread such a line in ways that depend on the format (and then name another fault).
 void refuse_non_finite_text(const std::string& path, const std::string& ext) {
@@ -58,12 +191,36 @@ void refuse_non_finite_text(const std::string& path, const std::string& ext) {
   const bool text = ext == ".obj" || ext == ".off" || (ext == ".ply" && start.rfind("ply", 0) == 0) ||
                     (ext == ".stl" && start == "solid");
   if (!text) return;
+  // Control characters have no place in a text mesh file (OpenMesh's readers loop on some).
+  file.clear();
+  file.seekg(0);
+  long line_of_byte = 1;
+  for (char c; file.get(c);) {
+    if (c == '\n') ++line_of_byte;
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 && c != '\n' && c != '\r' && c != '\t') {
+      if (ext == ".ply") break;  // a PLY header's end, or binary data after it, is checked elsewhere
+      throw InputError("'" + path + "' line " + std::to_string(line_of_byte) +
+                       " holds a control character: not a text mesh file");
+    }
+  }
   file.clear();
   file.seekg(0);
   std::string line;
+  long vertices = 0;
   for (long number = 1; std::getline(file, line); ++number) {
     if (ext == ".ply" && line.rfind("format binary", 0) == 0) return;  // binary data: validation sees it
-    if (ext == ".obj" && line.rfind("v ", 0) != 0) continue;
+    if (ext == ".obj") {
+      std::istringstream words(line);
+      std::string keyword;
+      words >> keyword;  // as OpenMesh reads it: leading blanks skipped
+      if (keyword == "f") {
+        refuse_malformed_obj_face(path, number, words, vertices);
+        continue;
+      }
+      if (keyword != "v") continue;
+      ++vertices;
+    }
     std::istringstream words(line);
     for (std::string word; words >> word;) {
       char* end = nullptr;
@@ -112,6 +269,8 @@ Mesh read_mesh(const std::string& path) {
     if (!probe) throw InputError("cannot open '" + path + "': permission denied or unreadable");
   }
 
+  if (extension_of(path) == ".ply") refuse_malformed_ply_header(path);
+  if (extension_of(path) == ".off") refuse_malformed_off(path);
   refuse_non_finite_text(path, extension_of(path));
 
   ArrayImporter importer;

@@ -130,10 +130,51 @@ def screenshot():
             fail("undo did not remove exactly the relief")
         else:
             passed("undo removes the relief")
+        undo_each_operator(window, area, region)
     except Exception:
         traceback.print_exc()
         fail("taking the screenshot")
     finish()
+
+
+def positions(name):
+    import numpy as np
+    obj = bpy.data.objects[name]
+    co = np.empty(len(obj.data.vertices) * 3)
+    obj.data.vertices.foreach_get("co", co)
+    return co
+
+
+def undo_each_operator(window, area, region):
+    """Each mutating operator is one undo step, and undoing it restores the scene."""
+    import numpy as np
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        for operator, made, options in ((bpy.ops.rilievo.find_handles, "Suzanne_relief", {}),
+                                        (bpy.ops.rilievo.make_printable, "Suzanne_printable", {"dpi": 20.0})):
+            bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+            before = sorted(bpy.data.objects.keys())
+            if operator("EXEC_DEFAULT", True, **options) != {"FINISHED"} or made not in bpy.data.objects:
+                fail(f"{operator.idname()} made no {made}")
+                continue
+            bpy.ops.ed.undo()
+            after = sorted(bpy.data.objects.keys())
+            if after != before:
+                fail(f"undo after {operator.idname()} left {after}, not {before}")
+            else:
+                passed(f"undo after {operator.idname()} restores the scene")
+        # Re-solve changes a relief in place: undo brings its vertices back.
+        bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+        bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True)
+        bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne_relief"]
+        before = positions("Suzanne_relief")
+        bpy.ops.rilievo.resolve("EXEC_DEFAULT", True, alpha=0.8)
+        changed = positions("Suzanne_relief")
+        bpy.ops.ed.undo()
+        restored = positions("Suzanne_relief")
+        if np.allclose(changed, before) or not np.array_equal(restored, before):
+            fail("undo after Re-solve did not bring the relief's vertices back")
+        else:
+            passed("undo after rilievo.resolve restores the relief")
 
 
 bpy.app.timers.register(start, first_interval=1.0)

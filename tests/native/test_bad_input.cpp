@@ -300,6 +300,23 @@ std::vector<BadInput> cases() {
                     return std::string();
                   },
                   made({{"zero_area_faces", 1}, {"slivers_left_out", 1}})});
+  // Found by the fuzzer: each of these hung, aborted or exhausted OpenMesh's readers.
+  rows.push_back({"PlyHeaderThatNeverEnds", "endless.ply", [=](const fs::path& d) {
+                    write(d / "endless.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                                             "pror int vertex_indices\ne0 1header\n");
+                    return std::string();
+                  },
+                  refused("not a valid PLY file")});
+  rows.push_back({"ObjFaceCornerWithoutAVertex", "corner.obj", [=](const fs::path& d) {
+                    write(d / "corner.obj", "v 1 1 0\nv 0 2 0\nv 0 5 0\nf 1 2 3\n f /-1 -2 -3\n");
+                    return std::string();
+                  },
+                  refused("face corner OBJ does not define")});
+  rows.push_back({"OffWithANegativeCount", "negative.off", [=](const fs::path& d) {
+                    write(d / "negative.off", "OFF\n-4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 1\n3 0 1 2\n3 1 3 2\n");
+                    return std::string();
+                  },
+                  refused("not a valid OFF file")});
   rows.push_back({"UnsupportedFormat", "model.fbx", [](const fs::path& d) {
                     write(d / "model.fbx", "Kaydara FBX Binary");
                     return std::string();
