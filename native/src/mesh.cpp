@@ -4,6 +4,18 @@
 
 namespace rilievo {
 
+Vertices vertices_from_rows(const std::vector<Eigen::Vector3d>& points) {
+  Vertices vertices(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t v = 0; v < points.size(); ++v) vertices.row(static_cast<Eigen::Index>(v)) = points[v];
+  return vertices;
+}
+
+Faces faces_from_rows(const std::vector<Eigen::Vector3i>& triangles) {
+  Faces faces(static_cast<Eigen::Index>(triangles.size()), 3);
+  for (size_t f = 0; f < triangles.size(); ++f) faces.row(static_cast<Eigen::Index>(f)) = triangles[f];
+  return faces;
+}
+
 void validate_mesh(const Mesh& mesh) {
   if (mesh.vertices.rows() == 0) throw InputError("mesh has no vertices");
   if (mesh.faces.rows() == 0) throw InputError("mesh has no faces");

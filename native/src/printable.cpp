@@ -274,12 +274,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
         triangles.emplace_back(q, p + 1, q + 1);
       }
     }
-  Mesh solid;
-  solid.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
-  for (size_t k = 0; k < points.size(); ++k) solid.vertices.row(static_cast<Eigen::Index>(k)) = points[k];
-  solid.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
-  for (size_t k = 0; k < triangles.size(); ++k) solid.faces.row(static_cast<Eigen::Index>(k)) = triangles[k];
-  return solid;
+  return {vertices_from_rows(points), faces_from_rows(triangles)};
 }
 
 Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,

@@ -51,12 +51,7 @@ Mesh icosphere(int subdivisions) {
     }
     triangles.swap(finer);
   }
-  Mesh mesh;
-  mesh.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
-  for (size_t v = 0; v < points.size(); ++v) mesh.vertices.row(static_cast<Eigen::Index>(v)) = points[v];
-  mesh.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
-  for (size_t f = 0; f < triangles.size(); ++f) mesh.faces.row(static_cast<Eigen::Index>(f)) = triangles[f];
-  return mesh;
+  return {vertices_from_rows(points), faces_from_rows(triangles)};
 }
 
 Mesh height_field(int cells, const std::function<double(double, double)>& height) {
@@ -152,12 +147,7 @@ Mesh blob_with_vertices(int vertices) {
           }
         }
     }
-  Mesh mesh;
-  mesh.vertices.resize(static_cast<Eigen::Index>(points.size()), 3);
-  for (size_t p = 0; p < points.size(); ++p) mesh.vertices.row(static_cast<Eigen::Index>(p)) = points[p];
-  mesh.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
-  for (size_t f = 0; f < triangles.size(); ++f) mesh.faces.row(static_cast<Eigen::Index>(f)) = triangles[f];
-  return mesh;
+  return {vertices_from_rows(points), faces_from_rows(triangles)};
 }
 
 Mesh ellipsoid(int subdivisions, const Eigen::Vector3d& radii, const Eigen::Vector3d& centre) {

@@ -32,8 +32,7 @@ Welding weld_coincident(const Mesh& mesh) {
                                   weld.representative[mesh.faces(f, 2)]);
     if (corners[0] != corners[1] && corners[1] != corners[2] && corners[0] != corners[2]) kept.push_back(corners);
   }
-  weld.surface.faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (size_t f = 0; f < kept.size(); ++f) weld.surface.faces.row(static_cast<Eigen::Index>(f)) = kept[f];
+  weld.surface.faces = faces_from_rows(kept);
   return weld;
 }
 
@@ -50,8 +49,7 @@ int leave_out_slivers(Mesh& surface) {
     if ((b - a).cross(c - a).norm() > smallest_sine * side[1] * side[2]) kept.push_back(surface.faces.row(f));
   }
   const int left_out = static_cast<int>(surface.faces.rows()) - static_cast<int>(kept.size());
-  surface.faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (size_t f = 0; f < kept.size(); ++f) surface.faces.row(static_cast<Eigen::Index>(f)) = kept[f];
+  surface.faces = faces_from_rows(kept);
   return left_out;
 }
 

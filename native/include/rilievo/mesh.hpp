@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace rilievo {
 
@@ -21,6 +22,10 @@ class InputError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
+
+// Rows gathered one by one, as the matrices: what generators and filters build.
+Vertices vertices_from_rows(const std::vector<Eigen::Vector3d>& points);
+Faces faces_from_rows(const std::vector<Eigen::Vector3i>& triangles);
 
 // Throws InputError unless the mesh has faces, finite coordinates and valid face indices.
 void validate_mesh(const Mesh& mesh);
