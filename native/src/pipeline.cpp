@@ -62,9 +62,17 @@ HandleSets clean_handles(const HandleSets& given, int vertex_count) {
   return clean;
 }
 
-void refuse_without_surface(const Welding& weld) {
+// The surface every stage works on: coincident vertices welded, what the input holds counted,
+// slivers left out. Refuses an input with no surface left.
+Welding solve_surface(const Mesh& mesh, MeshHygiene& hygiene) {
+  Welding weld = weld_coincident(mesh);
+  hygiene = inspect_mesh(mesh, weld);
   if (weld.surface.faces.rows() == 0)
     throw InputError("every face names one position twice (repeated or coincident corners): there is no surface");
+  hygiene.slivers_left_out = leave_out_slivers(weld.surface);
+  if (weld.surface.faces.rows() == 0)
+    throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
+  return weld;
 }
 
 }  // namespace
@@ -100,6 +108,7 @@ struct ReliefSolver::State {
   SparseMatrix stiffness;
   Eigen::VectorXd mass;
   SparseMatrix system;
+  double system_norm = 0.0;  // ‖A‖∞, for the residual check
   Eigen::VectorXd divergence;
   Eigen::VectorXd model_detail;  // the uncompressed model's detail angles: computed once, kept for re-solves
   std::future<CholmodAnalysis> pending_analysis;  // started once the system exists, on the other core
@@ -170,12 +179,7 @@ void ReliefSolver::State::deform_and_finish() {
 
 void ReliefSolver::State::prepare() {
   frame = make_frame(mesh.vertices, params.frame);
-  weld = weld_coincident(mesh);
-  relief.input.hygiene = inspect_mesh(mesh, weld);
-  refuse_without_surface(weld);
-  relief.input.hygiene.slivers_left_out = leave_out_slivers(weld.surface);
-  if (weld.surface.faces.rows() == 0)
-    throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
+  weld = solve_surface(mesh, relief.input.hygiene);
   const int n = static_cast<int>(weld.surface.vertices.rows());
   normalized = to_normalized(frame, weld.surface.vertices);
   adjacency = vertex_adjacency(n, faces());
@@ -201,6 +205,10 @@ void ReliefSolver::State::prepare() {
   mass = lumped_mass(normalized, faces());
   system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
   pending_analysis = std::async(std::launch::async, [this] { return CholmodAnalysis(system); });
+  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
+  for (Eigen::Index c = 0; c < system.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
+  system_norm = row_sums.maxCoeff();
 }
 
 void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
@@ -430,14 +438,11 @@ void ReliefSolver::State::solve() {
   // No silent nonsense: the free rows of the system must hold, relative to ‖b‖ + ‖A‖·‖x‖
   // (infinity norms), which stays meaningful when the targets and the depths are all near 0.
   const Eigen::VectorXd applied = system * relief_depth;
-  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
-  for (Eigen::Index c = 0; c < system.outerSize(); ++c)
-    for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
   double worst = 0.0;
   for (Eigen::Index v = 0; v < relief_depth.size(); ++v)
     if (!std::binary_search(fixed.begin(), fixed.end(), static_cast<int>(v)))
       worst = std::max(worst, std::abs(applied[v] - rhs[v]));
-  const double scale = rhs.cwiseAbs().maxCoeff() + row_sums.maxCoeff() * relief_depth.cwiseAbs().maxCoeff();
+  const double scale = rhs.cwiseAbs().maxCoeff() + system_norm * relief_depth.cwiseAbs().maxCoeff();
   relief.residual = scale > 0.0 ? worst / scale : 0.0;
   if (!(relief.residual <= 1e-8))
     throw std::runtime_error("the solve's relative residual is " + std::to_string(relief.residual) +
@@ -538,18 +543,12 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles) {
 InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params) {
   validate_mesh(mesh);
   validate_params(params);
-  const Welding weld = weld_coincident(mesh);
   InputSummary summary;
+  const Welding weld = solve_surface(mesh, summary.hygiene);
   summary.vertices = static_cast<int>(mesh.vertices.rows());
   summary.faces = static_cast<int>(mesh.faces.rows());
   summary.parts = label_parts(vertex_adjacency(summary.vertices, mesh.faces)).count;
   summary.welded_vertices = weld.merged;
-  summary.hygiene = inspect_mesh(mesh, weld);
-  refuse_without_surface(weld);
-  Mesh surface = weld.surface;
-  summary.hygiene.slivers_left_out = leave_out_slivers(surface);
-  if (surface.faces.rows() == 0)
-    throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
   const ReliefFrame frame = make_frame(mesh.vertices, params.frame);
   const Vertices normalized = to_normalized(frame, mesh.vertices);
   summary.depth_extent = (normalized.col(2).maxCoeff() - normalized.col(2).minCoeff()) / frame.scale;
