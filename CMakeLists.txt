@@ -46,6 +46,9 @@ rilievo_require(nlohmann_json nlohmann-json3-dev 3)
 rilievo_require(CLI11 libcli11-dev)
 rilievo_require(PNG libpng-dev)
 find_package(Threads REQUIRED)
+# OpenMP spreads the enhancement's per-vertex and per-face loops over the cores. GCC brings
+# it; clang (the sanitizer build) needs libomp, and without it those loops run on one core.
+find_package(OpenMP COMPONENTS CXX QUIET)
 
 # SuiteSparse 5 ships no CMake package: look for CHOLMOD's header and library directly.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)

@@ -35,6 +35,11 @@ target_link_libraries(rilievo_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG rilievo_cholmod Threads::Threads)
 target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(rilievo_core PRIVATE OpenMP::OpenMP_CXX)
+elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rilievo_core PRIVATE -Wno-unknown-pragmas)
+endif()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(rilievo_core PRIVATE -Wall -Wextra)
 endif()

@@ -27,7 +27,9 @@ def register():
 def unregister():
     if operators.forget_solvers in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(operators.forget_solvers)
-    operators.LIVE_SOLVERS.clear()
+    if bpy.app.timers.is_registered(operators.measure_live_quality):
+        bpy.app.timers.unregister(operators.measure_live_quality)
+    operators.forget_solvers()
     del bpy.types.Scene.rilievo
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)

@@ -85,10 +85,15 @@ def summary(report):
         "attaching": len(handles["attaching"]),
         "connection": len(handles["connection"]),
         "parts": parts["total"],
-        "mna": quality["mna_deg"],
-        "psnr": quality["normal_psnr_db"],
+        "mna": quality["mna_deg"] if quality["measured"] else None,
+        "psnr": quality["normal_psnr_db"] if quality["measured"] else None,
         "seconds": report["seconds"]["total"],
     }
+
+
+def figure(value, unit):
+    """A quality figure for the panel: one decimal, or an ellipsis while it waits to be measured."""
+    return "…" if value is None else f"{value:.1f}{unit}"
 
 
 def stored(value):

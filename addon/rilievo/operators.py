@@ -5,6 +5,7 @@ with a modal timer in the UI, directly under --background), and only then change
 a failure or a cancel leaves the scene as it was.
 """
 import json
+import time
 import uuid
 
 import bpy
@@ -40,6 +41,14 @@ LIVE_SOLVERS = {}
 @bpy.app.handlers.persistent
 def forget_solvers(*_):
     LIVE_SOLVERS.clear()
+    PENDING_QUALITY.clear()
+
+
+# Live re-solves leave the quality figures out (they take as long as the re-solve): they are
+# measured once the sliders have rested this long. The token of the relief waiting for them, and
+# when Live last re-solved it.
+QUALITY_DELAY = 0.4
+PENDING_QUALITY = {}
 
 
 def live_resolve(context):
@@ -49,10 +58,34 @@ def live_resolve(context):
         return
     settings = context.scene.rilievo
     beta = None if settings.beta_auto else settings.beta
-    result = kept.solver.resolve_alpha(settings.alpha, beta)
+    result = kept.solver.resolve_alpha(settings.alpha, beta, measure=False)
     kept.params.update(alpha=settings.alpha, beta=beta)
     bridge.set_positions(relief, result["vertices"])
     store_report(context, relief, result["report"])
+    PENDING_QUALITY.update(token=relief["rilievo_solver"], changed=time.monotonic())
+    if not bpy.app.timers.is_registered(measure_live_quality):
+        bpy.app.timers.register(measure_live_quality, first_interval=QUALITY_DELAY)
+
+
+def measure_live_quality():
+    """Timer: the quality figures of the relief Live re-solved last, once its sliders rest."""
+    if not PENDING_QUALITY:
+        return None
+    waited = time.monotonic() - PENDING_QUALITY["changed"]
+    if waited < QUALITY_DELAY:
+        return QUALITY_DELAY - waited
+    token = PENDING_QUALITY.pop("token")
+    PENDING_QUALITY.clear()
+    kept = LIVE_SOLVERS.get(token)  # absent while a job works on it: that job measures anyway
+    relief = next((obj for obj in bpy.data.objects if obj.get("rilievo_solver") == token), None)
+    if kept is None or relief is None:
+        return None
+    store_report(bpy.context, relief, kept.solver.measure_quality()["report"])
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+    return None
 
 
 def store_report(context, obj, report):
@@ -230,7 +263,7 @@ class EngineOperator:
         obj["rilievo_params"] = core.stored(request.params)
         figures = store_report(context, obj, result["report"])
         self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
-                              f"{figures['connection']} connection handles; mNA {figures['mna']:.1f}°, "
+                              f"{figures['connection']} connection handles; mNA {core.figure(figures['mna'], '°')}, "
                               f"{figures['seconds']:.2f} s")
 
 

@@ -3,6 +3,8 @@ import json
 
 import bpy
 
+from . import core
+
 
 class VIEW3D_PT_rilievo(bpy.types.Panel):
     """Turn the active model into a high relief"""
@@ -84,8 +86,8 @@ class VIEW3D_PT_rilievo(bpy.types.Panel):
                 ("Back handles", f"{figures['back']}"),
                 ("Connection", f"{figures['connection']}"),
                 ("Parts", f"{figures['parts']}"),
-                ("mNA", f"{figures['mna']:.1f}°"),
-                ("PSNR", f"{figures['psnr']:.1f} dB"),
+                ("mNA", core.figure(figures["mna"], "°")),
+                ("PSNR", core.figure(figures["psnr"], " dB")),
                 ("Time", f"{figures['seconds']:.2f} s"),
             ):
                 grid.label(text=label)

@@ -6,6 +6,12 @@
 using namespace rilievo;
 using namespace rilievo::python;
 
+namespace {
+
+Measure measured(bool measure) { return measure ? Measure::Quality : Measure::ReliefOnly; }
+
+}  // namespace
+
 void bind_relief(py::module_& module) {
   module.def(
       "make_relief",
@@ -43,38 +49,51 @@ report as a dict). Raises ValueError for bad input, RuntimeError when the solve 
       .def("relief", [](const ReliefSolver& solver) { return to_python(solver.relief()); })
       .def(
           "resolve_beta",
-          [](ReliefSolver& solver, std::optional<double> beta) {
+          [](ReliefSolver& solver, std::optional<double> beta, bool measure) {
             {
               py::gil_scoped_release unlocked;
-              solver.resolve_beta(beta);
+              solver.resolve_beta(beta, measured(measure));
             }
             return to_python(solver.relief());
           },
-          py::arg("beta") = py::none(), "Re-solve for another beta (None = auto) with the kept factorization.")
+          py::arg("beta") = py::none(), py::arg("measure") = true,
+          "Re-solve for another beta (None = auto) with the kept factorization. measure=False leaves the "
+          "quality figures for measure_quality().")
       .def(
           "resolve_alpha",
-          [](ReliefSolver& solver, double alpha, std::optional<double> beta) {
+          [](ReliefSolver& solver, double alpha, std::optional<double> beta, bool measure) {
             {
               py::gil_scoped_release unlocked;
-              solver.resolve_alpha(alpha, beta);
+              solver.resolve_alpha(alpha, beta, measured(measure));
             }
             return to_python(solver.relief());
           },
-          py::arg("alpha"), py::arg("beta") = py::none(),
-          "Re-solve for another alpha (and beta) with the same handles and the kept factorization.")
+          py::arg("alpha"), py::arg("beta") = py::none(), py::arg("measure") = true,
+          "Re-solve for another alpha (and beta) with the same handles and the kept factorization. "
+          "measure=False leaves the quality figures for measure_quality().")
       .def(
           "resolve_handles",
-          [](ReliefSolver& solver, const py::object& handles) {
+          [](ReliefSolver& solver, const py::object& handles, bool measure) {
             const std::optional<HandleSets> given = handles_from(handles);
             if (!given) throw py::value_error("handles must be a dict of vertex-index lists");
             {
               py::gil_scoped_release unlocked;
-              solver.resolve_handles(*given);
+              solver.resolve_handles(*given, measured(measure));
             }
             return to_python(solver.relief());
           },
-          py::arg("handles"),
+          py::arg("handles"), py::arg("measure") = true,
           "Re-solve with edited handle sets (a dict like make_relief's), keeping alpha and beta: a few "
           "handles added or removed update a kept factorization instead of factoring again.")
+      .def(
+          "measure_quality",
+          [](ReliefSolver& solver) {
+            {
+              py::gil_scoped_release unlocked;
+              solver.measure_quality();
+            }
+            return to_python(solver.relief());
+          },
+          "The quality figures of the current relief, when its re-solve was told measure=False.")
       .def_property_readonly("factorizations", &ReliefSolver::factorizations);
 }

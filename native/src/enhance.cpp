@@ -12,6 +12,7 @@ Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, i
   Vertices smoothed = normals;
   Vertices next(n, 3);
   for (int pass = 0; pass < iterations; ++pass) {
+#pragma omp parallel for schedule(static)
     for (Eigen::Index v = 0; v < n; ++v) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
@@ -30,16 +31,17 @@ Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, i
 Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations) {
   const Vertices smoothed = smoothed_normals(normals, adjacency, iterations);
   Eigen::VectorXd angles(normals.rows());
+#pragma omp parallel for schedule(static)
   for (Eigen::Index v = 0; v < normals.rows(); ++v)
     angles[v] = std::atan2(Eigen::Vector3d(smoothed.row(v)).cross(Eigen::Vector3d(normals.row(v))).norm(),
                            smoothed.row(v).dot(normals.row(v)));
   return angles;
 }
 
-Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
-                          int smoothing_iterations, const Eigen::VectorXd& limit) {
-  const Vertices smoothed = smoothed_normals(normals, adjacency, smoothing_iterations);
+Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, double beta,
+                          const Eigen::VectorXd& limit) {
   Vertices enhanced = normals;
+#pragma omp parallel for schedule(static)
   for (Eigen::Index v = 0; v < normals.rows(); ++v) {
     if (normals(v, 2) <= 0.0) continue;  // only normals that face the viewer carry visible detail
     const Eigen::Vector3d base = smoothed.row(v), detail = normals.row(v);
@@ -58,6 +60,7 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
                                  const Vertices& enhanced, const std::vector<double>& face_sign) {
   const Vertices current = face_normals(compressed, faces, face_sign);
   FaceCorners depths(faces.rows(), 3);
+#pragma omp parallel for schedule(static)
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     const Eigen::Vector3d corners[3] = {compressed.row(faces(f, 0)), compressed.row(faces(f, 1)),
                                         compressed.row(faces(f, 2))};

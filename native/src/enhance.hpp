@@ -20,10 +20,11 @@ Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, i
 // Angle between each normal and its smoothed version: the detail a surface carries.
 Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations);
 
-// Enhanced unit vertex normals n'. When `limit` is not empty, vertex v's enhanced detail angle
-// is at most max(its compressed detail angle, limit[v]).
-Vertices enhanced_normals(const Vertices& normals, const Adjacency& adjacency, double beta,
-                          int smoothing_iterations, const Eigen::VectorXd& limit = {});
+// Enhanced unit vertex normals n', from the normals and their smoothed_normals() n°. When
+// `limit` is not empty, vertex v's enhanced detail angle is at most max(its compressed detail
+// angle, limit[v]).
+Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, double beta,
+                          const Eigen::VectorXd& limit = {});
 
 // Target corner depths of every face after rotating it onto its target normal.
 FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,

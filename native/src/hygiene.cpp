@@ -26,16 +26,16 @@ struct Sets {
 
 }  // namespace
 
-MeshHygiene inspect_mesh(const Mesh& input, const Welding& weld) {
+MeshHygiene inspect_mesh(const Mesh& input, const Mesh& welded) {
   MeshHygiene hygiene;
   std::vector<bool> referenced(static_cast<size_t>(input.vertices.rows()), false);
   for (Eigen::Index f = 0; f < input.faces.rows(); ++f)
     for (int k = 0; k < 3; ++k) referenced[input.faces(f, k)] = true;
   hygiene.unreferenced_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
-  hygiene.degenerate_faces = static_cast<int>(input.faces.rows() - weld.surface.faces.rows());
+  hygiene.degenerate_faces = static_cast<int>(input.faces.rows() - welded.faces.rows());
 
-  const Vertices& v = weld.surface.vertices;
-  const Faces& faces = weld.surface.faces;
+  const Vertices& v = welded.vertices;
+  const Faces& faces = welded.faces;
   const double diagonal = (v.colwise().maxCoeff() - v.colwise().minCoeff()).norm();
   const double tiny_area = 1e-14 * diagonal * diagonal;
   const double needle = std::sin(M_PI / 180.0);

@@ -1,6 +1,6 @@
 #pragma once
 // The input's mesh, inspected before the pipeline: what it holds that a clean manifold would not,
-// counted for the report. The welded surface (weld.hpp) is what is inspected for edges and fans,
+// counted for the report. The welded surface is what is inspected for edges and fans,
 // so seams that only repeat vertices do not count as holes.
 #include "weld.hpp"
 
@@ -8,6 +8,7 @@
 
 namespace rilievo {
 
-MeshHygiene inspect_mesh(const Mesh& input, const Welding& weld);
+// `welded` is the input's welded surface (weld.hpp).
+MeshHygiene inspect_mesh(const Mesh& input, const Mesh& welded);
 
 }  // namespace rilievo

@@ -31,8 +31,12 @@ namespace rilievo {
 
 namespace {
 
-// Depth below which a front-visible vertex counts as pulled behind the plane and gets pinned.
-constexpr double guard_depth = -1e-6;
+// Depth below which a front-visible vertex counts as pulled behind the plane and gets pinned:
+// a ten-thousandth of the model's longest side (0.02 mm on a 200 mm relief), below what a
+// printer or a mill resolves and a tenth of what the quality measures call cut. Closer to the
+// plane, the solve's dips are not cuts, and pinning them cost a round of their own (24 vertices
+// between 3e-6 and 2e-5 behind it at 1M vertices: 4 s).
+constexpr double guard_depth = -1e-4;
 
 std::vector<int> sorted_unique(std::vector<int> indices) {
   std::sort(indices.begin(), indices.end());
@@ -62,17 +66,29 @@ HandleSets clean_handles(const HandleSets& given, int vertex_count) {
   return clean;
 }
 
-// The surface every stage works on: coincident vertices welded, what the input holds counted,
-// slivers left out. Refuses an input with no surface left.
-Welding solve_surface(const Mesh& mesh, MeshHygiene& hygiene) {
-  Welding weld = weld_coincident(mesh);
-  hygiene = inspect_mesh(mesh, weld);
-  if (weld.surface.faces.rows() == 0)
+// The surface every stage works on: coincident vertices welded, slivers left out. Refuses an
+// input with no surface left.
+struct SolveSurface {
+  Welding weld;
+  Mesh welded;  // the welded surface with its slivers still in: what the hygiene report inspects
+  int slivers_left_out = 0;
+
+  MeshHygiene hygiene(const Mesh& input) const {
+    MeshHygiene counted = inspect_mesh(input, welded);
+    counted.slivers_left_out = slivers_left_out;
+    return counted;
+  }
+};
+
+SolveSurface solve_surface(const Mesh& mesh) {
+  SolveSurface surface{weld_coincident(mesh), {}, 0};
+  if (surface.weld.surface.faces.rows() == 0)
     throw InputError("every face names one position twice (repeated or coincident corners): there is no surface");
-  hygiene.slivers_left_out = leave_out_slivers(weld.surface);
-  if (weld.surface.faces.rows() == 0)
+  surface.welded = surface.weld.surface;
+  surface.slivers_left_out = leave_out_slivers(surface.weld.surface);
+  if (surface.weld.surface.faces.rows() == 0)
     throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
-  return weld;
+  return surface;
 }
 
 }  // namespace
@@ -92,6 +108,7 @@ struct ReliefSolver::State {
   ReliefFrame frame;
   Vertices normalized;     // rotated, normalized surface: the operators' geometry
   Vertices reference;      // normalized surface translated so the reference point is at z = 0
+  std::optional<QualityReference> compared_with;  // its normals and normal map, for every solve's quality
   std::vector<double> face_sign;
   Location location;
   double mean_edge = 0.0;  // normalized units
@@ -111,6 +128,8 @@ struct ReliefSolver::State {
   double system_norm = 0.0;  // ‖A‖∞, for the residual check
   Eigen::VectorXd divergence;
   Eigen::VectorXd model_detail;  // the uncompressed model's detail angles: computed once, kept for re-solves
+  Vertices compressed_normals, compressed_smoothed;  // n and n° of the compressed mesh, at α = smoothed_alpha
+  double smoothed_alpha = 0.0;                       // 0 until the first enhancement: α is never 0
   std::future<CholmodAnalysis> pending_analysis;  // started once the system exists, on the other core
   std::optional<CholmodAnalysis> analysis;        // of the system's pattern: shared by every fixed set
   std::list<ConstrainedSystem> solvers;     // factorizations kept for re-solves, least recently used first
@@ -136,7 +155,7 @@ struct ReliefSolver::State {
   void enhance();
   void solve();
   Eigen::VectorXd solve_fixing(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values);
-  void deform_and_finish();  // targets, enhancement, solve, quality, output: what a change of α or β redoes
+  void deform_and_finish(Measure measured);  // targets, enhancement, solve, quality, output: what a change of α or β redoes
   void measure();
   void finish();
 
@@ -158,14 +177,17 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
     location = locate(normalized, faces(), params.locate);
     for (size_t v = 0; v < parts.part.size(); ++v)
       if (parts.part[v] < 0) location.visibility.from_back[v] = location.visibility.from_front[v] = 0;
+    reference = normalized;
+    reference.col(2) = location.depth;
+    // What the quality measures compare with, rasterized now, while the system's ordering still
+    // runs on the other core, rather than after the solve.
+    compared_with = quality_reference(reference, faces(), face_sign);
   });
-  reference = normalized;
-  reference.col(2) = location.depth;
   if (solves()) select_handles(given);
-  deform_and_finish();
+  deform_and_finish(Measure::Quality);
 }
 
-void ReliefSolver::State::deform_and_finish() {
+void ReliefSolver::State::deform_and_finish(Measure measured) {
   if (solves()) {
     set_targets();
     stage("enhance", [&] { enhance(); });
@@ -173,19 +195,39 @@ void ReliefSolver::State::deform_and_finish() {
   } else {
     relief_depth = location.positions.col(2).cwiseMax(0.0);  // the compress baseline
   }
-  stage("quality", [&] { measure(); });
+  if (measured == Measure::Quality) {
+    stage("quality", [&] { measure(); });
+  } else {
+    relief.quality = Quality{};
+    relief.quality.measured = false;
+  }
   finish();
 }
 
 void ReliefSolver::State::prepare() {
   frame = make_frame(mesh.vertices, params.frame);
-  weld = solve_surface(mesh, relief.input.hygiene);
+  SolveSurface surface = solve_surface(mesh);
+  weld = std::move(surface.weld);
   const int n = static_cast<int>(weld.surface.vertices.rows());
   normalized = to_normalized(frame, weld.surface.vertices);
-  adjacency = vertex_adjacency(n, faces());
-  parts = label_parts(adjacency);
+  if (solves()) {
+    // The system depends on the mesh only. Its ordering (METIS, single-threaded, as long as a
+    // factorization at 100k vertices) starts first and runs on the other core while the rest
+    // of the stages work out the handles, targets and enhancement.
+    stiffness = cotangent_stiffness(normalized, faces());
+    mass = lumped_mass(normalized, faces());
+    system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
+    pending_analysis = std::async(std::launch::async, [this] { return CholmodAnalysis(system); });
+    Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
+    for (Eigen::Index c = 0; c < system.outerSize(); ++c)
+      for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
+    system_norm = row_sums.maxCoeff();
+  }
+  relief.input.hygiene = surface.hygiene(mesh);
 
-  const PartLabels own = label_parts(vertex_adjacency(static_cast<int>(mesh.vertices.rows()), mesh.faces));
+  adjacency = vertex_adjacency(n, faces());
+  parts = label_parts(n, faces());
+  const PartLabels own = label_parts(static_cast<int>(mesh.vertices.rows()), mesh.faces);
   input_part_count = own.count;
   input_parts.count = own.count;
   input_parts.part.assign(n, -1);
@@ -196,19 +238,6 @@ void ReliefSolver::State::prepare() {
   face_sign = outward_face_signs(normalized, faces(), parts.part, parts.count);
   mean_edge = mean_edge_length(normalized, faces());
   epsilon = params.connect.epsilon ? *params.connect.epsilon * frame.scale : mean_edge;
-
-  if (!solves()) return;
-  // The system depends on the mesh only. Its ordering (METIS, single-threaded, as long as a
-  // factorization at 100k vertices) runs on the other core while the handles, targets and
-  // enhancement are worked out.
-  stiffness = cotangent_stiffness(normalized, faces());
-  mass = lumped_mass(normalized, faces());
-  system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
-  pending_analysis = std::async(std::launch::async, [this] { return CholmodAnalysis(system); });
-  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
-  for (Eigen::Index c = 0; c < system.outerSize(); ++c)
-    for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
-  system_norm = row_sums.maxCoeff();
 }
 
 void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
@@ -359,16 +388,21 @@ void ReliefSolver::State::enhance() {
       model_detail = detail_angles(vertex_normals(normalized, faces(), face_sign), adjacency, passes);
     limit = params.enhance.detail_limit * model_detail;
   }
-  const Vertices enhanced =
-      enhanced_normals(vertex_normals(compressed, faces(), face_sign), adjacency, beta, passes, limit);
+  // The compressed normals and their smoothing depend on α only: a change of β reuses them.
+  if (smoothed_alpha != params.locate.alpha) {
+    compressed_normals = vertex_normals(compressed, faces(), face_sign);
+    compressed_smoothed = smoothed_normals(compressed_normals, adjacency, passes);
+    smoothed_alpha = params.locate.alpha;
+  }
+  const Vertices enhanced = enhanced_normals(compressed_normals, compressed_smoothed, beta, limit);
   divergence =
       corner_divergence(normalized, faces(), target_corner_depths(compressed, faces(), enhanced, face_sign));
 }
 
-// Solves with `fixed` held: on the kept factorization nearest to it when the Schur complement
-// of the difference costs less than a factorization, else on a new one (numeric work only: the
-// analysis is shared). Kept: the first factorization (the unguarded system every solve starts
-// from) and the two used last.
+// Solves with `fixed` held: on the kept factorization that needs the fewest new block-solve
+// columns for it when the Schur complement of the difference costs less than a factorization,
+// else on a new one (numeric work only: the analysis is shared). Kept: the first factorization
+// (of the set a run starts from) and the two used last.
 Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) {
   constexpr size_t kept_factorizations = 3;
   constexpr double column_memory_limit = 1e9;  // bytes of block-solve columns
@@ -378,16 +412,17 @@ Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, co
   constexpr double solve_rate_penalty = 6.0, block_column_share = 0.5;
   if (!analysis) analysis.emplace(pending_analysis.get());
   auto nearest = solvers.end();
-  size_t distance = 0;
+  size_t unsolved = 0, distance = 0;
   for (auto kept = solvers.begin(); kept != solvers.end(); ++kept) {
-    const size_t d = kept->difference(fixed);
-    if (nearest == solvers.end() || d < distance) nearest = kept, distance = d;
+    const size_t u = kept->unsolved_columns(fixed), d = kept->difference(fixed);
+    if (nearest == solvers.end() || u < unsolved || (u == unsolved && d < distance)) nearest = kept, unsolved = u, distance = d;
   }
-  const double extra = static_cast<double>(distance);
-  const double update_flops = solve_rate_penalty * 4.0 * analysis->factor_nonzeros() * (1.0 + block_column_share * extra);
-  const bool update_pays = nearest != solvers.end() &&
-                           (distance == 0 || (update_flops < analysis->factor_flops() &&
-                                              (extra + 1.0) * 8.0 * static_cast<double>(rhs.size()) < column_memory_limit));
+  const double update_flops =
+      solve_rate_penalty * 4.0 * analysis->factor_nonzeros() * (1.0 + block_column_share * static_cast<double>(unsolved));
+  const bool update_pays =
+      nearest != solvers.end() &&
+      (distance == 0 || (update_flops < analysis->factor_flops() &&
+                         (static_cast<double>(distance) + 1.0) * 8.0 * static_cast<double>(rhs.size()) < column_memory_limit));
   if (update_pays) {
     if (nearest != solvers.begin()) solvers.splice(solvers.end(), solvers, nearest);
   } else {
@@ -405,9 +440,19 @@ void ReliefSolver::State::solve() {
                                   : bilaplacian_rhs(stiffness, mass, divergence, params.solve.gradient_weight);
 
   // Active set: front-visible vertices that the solve pulls behind the plane are pinned onto
-  // it, and the system is solved again, until none is left or the rounds run out. Every solve
-  // starts from no guards, so a re-solve ends where a fresh one would.
+  // it, and the system is solved again, until none is left or the rounds run out. The rounds
+  // start with the front-visible vertices that the location put behind the plane already
+  // pinned: the solve moves handles towards the plane, not away from it, so it would pull
+  // nearly all of them behind again, and pinning them from the start saves the factorization a
+  // second round would need. The start depends on the mesh and the handles only (not on α or
+  // β, since the sign of α·d̄ is the sign of d̄), so a re-solve begins where a fresh run does,
+  // ends where it does, and the kept factorization of the first round serves it.
+  std::vector<bool> is_constrained(parts.part.size(), false);
+  for (const int v : constrained) is_constrained[v] = true;
   guards.clear();
+  for (size_t v = 0; v < is_constrained.size(); ++v)
+    if (location.visibility.from_front[v] && location.depth[static_cast<Eigen::Index>(v)] < 0.0 && !is_constrained[v])
+      guards.push_back(static_cast<int>(v));
   relief.guard_rounds = 0;
   for (;;) {
     std::vector<std::pair<int, double>> order;
@@ -423,7 +468,6 @@ void ReliefSolver::State::solve() {
     relief_depth = solve_fixing(rhs, fixed_values);
     if (!relief_depth.allFinite())
       throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
-
     std::vector<int> cut;
     for (Eigen::Index v = 0; v < relief_depth.size(); ++v)
       if (location.visibility.from_front[v] && relief_depth[v] < guard_depth &&
@@ -456,7 +500,7 @@ void ReliefSolver::State::measure() {
   const Eigen::VectorXd uncut = solves() ? relief_depth : Eigen::VectorXd(location.positions.col(2));
   const QualityInputs inputs{reference, relief_normalized, uncut, faces(), location.visibility.from_front,
                              face_sign, location.raster_resolution, visibility_tolerance(mean_edge)};
-  relief.quality = measure_quality(inputs);
+  relief.quality = rilievo::measure_quality(inputs, *compared_with);
   relief.quality.connection_stretch = connection_stretch(relief_normalized, connection_pairs, epsilon);
   if (solves()) relief.quality.cusp_share = cusp_share(stiffness, divergence, relief_depth, fixed);
 }
@@ -513,11 +557,11 @@ ReliefSolver& ReliefSolver::operator=(ReliefSolver&&) noexcept = default;
 const Relief& ReliefSolver::relief() const { return state_->relief; }
 int ReliefSolver::factorizations() const { return state_->factorizations; }
 
-const Relief& ReliefSolver::resolve_beta(std::optional<double> beta) {
-  return resolve_alpha(state_->params.locate.alpha, beta);
+const Relief& ReliefSolver::resolve_beta(std::optional<double> beta, Measure measure) {
+  return resolve_alpha(state_->params.locate.alpha, beta, measure);
 }
 
-const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> beta) {
+const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> beta, Measure measure) {
   State& s = *state_;
   ReliefParams changed = s.params;
   changed.locate.alpha = alpha;
@@ -527,16 +571,25 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   s.location.positions.col(2) = alpha * s.location.depth;
-  s.deform_and_finish();
+  s.deform_and_finish(measure);
   return s.relief;
 }
 
-const Relief& ReliefSolver::resolve_handles(const HandleSets& handles) {
+const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure measure) {
   State& s = *state_;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   if (s.solves()) s.select_handles(handles);
-  s.deform_and_finish();
+  s.deform_and_finish(measure);
+  return s.relief;
+}
+
+const Relief& ReliefSolver::measure_quality() {
+  State& s = *state_;
+  if (s.relief.quality.measured) return s.relief;
+  const auto begin = std::chrono::steady_clock::now();
+  s.stage("quality", [&] { s.measure(); });
+  s.relief.total_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   return s.relief;
 }
 
@@ -544,11 +597,12 @@ InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params) {
   validate_mesh(mesh);
   validate_params(params);
   InputSummary summary;
-  const Welding weld = solve_surface(mesh, summary.hygiene);
+  const SolveSurface surface = solve_surface(mesh);
+  summary.hygiene = surface.hygiene(mesh);
   summary.vertices = static_cast<int>(mesh.vertices.rows());
   summary.faces = static_cast<int>(mesh.faces.rows());
-  summary.parts = label_parts(vertex_adjacency(summary.vertices, mesh.faces)).count;
-  summary.welded_vertices = weld.merged;
+  summary.parts = label_parts(summary.vertices, mesh.faces).count;
+  summary.welded_vertices = surface.weld.merged;
   const ReliefFrame frame = make_frame(mesh.vertices, params.frame);
   const Vertices normalized = to_normalized(frame, mesh.vertices);
   summary.depth_extent = (normalized.col(2).maxCoeff() - normalized.col(2).minCoeff()) / frame.scale;

@@ -85,7 +85,7 @@ DepthFit fit_depth(ReliefSolver& solver, double depth) {
     double next = f_high ? low - f_low * (high - low) / (*f_high - f_low) : std::min(1.0, alpha * depth / std::max(h, 1e-300));
     if (!(next > low && (next < high || (!f_high && next == 1.0)))) next = 0.5 * (low + high);
     alpha = next;
-    h = height(solver.resolve_alpha(alpha, beta));
+    h = height(solver.resolve_alpha(alpha, beta, Measure::ReliefOnly));
     f = h - depth;
     ++fit.solves;
   }
@@ -93,6 +93,7 @@ DepthFit fit_depth(ReliefSolver& solver, double depth) {
   require(fit.correction < 1.05, "the relief rises at most " + number(h) + " above the plane (at alpha = 1); a depth of " +
                                      number(depth) + " would exaggerate it");
   fit.alpha = alpha;
+  solver.measure_quality();  // of the relief found, not of every step on the way
   fit.vertices = solver.relief().vertices;
   fit.vertices.col(2) *= fit.correction;
   return fit;

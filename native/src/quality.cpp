@@ -29,21 +29,23 @@ std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& 
   return pixels;
 }
 
-Quality measure_quality(const QualityInputs& in) {
+QualityReference quality_reference(const Vertices& reference, const Faces& faces, const std::vector<double>& face_sign) {
+  QualityReference made{vertex_normals(reference, faces, face_sign), make_grid(reference, 512), {}};
+  made.normal_map = normal_map(reference, faces, made.normals, made.grid);
+  return made;
+}
+
+Quality measure_quality(const QualityInputs& in, const QualityReference& reference) {
   Quality quality;
-  const Vertices reference_normals = vertex_normals(in.reference, in.faces, in.face_sign);
+  const Vertices& reference_normals = reference.normals;
   const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
-  // The three rasterizations are independent: two run on the other core while the third runs here.
-  const RasterGrid grid = make_grid(in.reference, 512);
+  // The two rasterizations of the relief are independent: one runs on the other core.
   auto relief_visibility_task = std::async(std::launch::async, [&] {
     return compute_visibility(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance);
   });
-  auto reference_map_task = std::async(std::launch::async, [&] {
-    return normal_map(in.reference, in.faces, reference_normals, grid);
-  });
-  const auto relief_map = normal_map(in.relief, in.faces, relief_normals, grid);
+  const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
   const Visibility relief_visibility = relief_visibility_task.get();
-  const auto reference_map = reference_map_task.get();
+  const auto& reference_map = reference.normal_map;
   const Eigen::Vector3d lo = in.reference.colwise().minCoeff(), hi = in.reference.colwise().maxCoeff();
   const double cut_depth = -1e-3 * (hi - lo).norm();
 

@@ -1,6 +1,7 @@
 #pragma once
 // The quality measures of the method notes, in the normalized relief frame.
 #include "operators.hpp"
+#include "raster.hpp"
 
 #include <rilievo/relief.hpp>
 
@@ -20,12 +21,21 @@ struct QualityInputs {
   double visibility_tolerance;
 };
 
+// What the relief is compared with: the reference's vertex normals and front-view normal map
+// (512 px on the longest side), the same for every re-solve of one mesh and view.
+struct QualityReference {
+  Vertices normals;
+  RasterGrid grid;
+  std::vector<Eigen::Vector3f> normal_map;
+};
+QualityReference quality_reference(const Vertices& reference, const Faces& faces, const std::vector<double>& face_sign);
+
 // All measures but cusp_share.
-Quality measure_quality(const QualityInputs& inputs);
+Quality measure_quality(const QualityInputs& inputs, const QualityReference& reference);
 
 // Front-view normal map, normals mapped to [0, 1]; pixels no face covers stay at −1.
 std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& faces,
-                                        const Vertices& vertex_normals, const struct RasterGrid& grid);
+                                        const Vertices& vertex_normals, const RasterGrid& grid);
 
 // Share of the mass-weighted Laplacian residual |K·d − div g| that sits on the fixed
 // vertices. A first-order solve leaves all of it there (a cusp at every handle); the

@@ -39,12 +39,20 @@ ConstrainedSystem::ConstrainedSystem(const SparseMatrix& system, const CholmodAn
     : system_(system),
       fixed_(std::move(fixed)),
       is_fixed_(membership(fixed_, system.rows())),
-      factor_(analysis, decoupled(system, is_fixed_)) {}
+      factor_(analysis, decoupled(system, is_fixed_)),
+      column_capacity_(static_cast<size_t>(kept_column_bytes / (8.0 * static_cast<double>(std::max<Eigen::Index>(1, system.rows()))))) {}
 
-size_t ConstrainedSystem::difference(const std::vector<int>& fixed) const {
+std::vector<int> ConstrainedSystem::differing(const std::vector<int>& fixed) const {
   std::vector<int> either;
   std::set_symmetric_difference(fixed_.begin(), fixed_.end(), fixed.begin(), fixed.end(), std::back_inserter(either));
-  return either.size();
+  return either;
+}
+
+size_t ConstrainedSystem::difference(const std::vector<int>& fixed) const { return differing(fixed).size(); }
+
+size_t ConstrainedSystem::unsolved_columns(const std::vector<int>& fixed) const {
+  const std::vector<int> either = differing(fixed);
+  return static_cast<size_t>(std::count_if(either.begin(), either.end(), [&](int v) { return !columns_.count(v); }));
 }
 
 Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) const {
@@ -67,23 +75,44 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::
   std::set_difference(fixed.begin(), fixed.end(), fixed_.begin(), fixed_.end(), std::back_inserter(newly_fixed));
   std::set_difference(fixed_.begin(), fixed_.end(), fixed.begin(), fixed.end(), std::back_inserter(newly_free));
 
-  Eigen::VectorXd kept_values = Eigen::VectorXd::Zero(n), value_of = Eigen::VectorXd::Zero(n);
+  // b − A·x_K, from the columns of the unknowns fixed in both sets only.
+  Eigen::VectorXd value_of = Eigen::VectorXd::Zero(n), reduced = rhs;
   for (size_t k = 0; k < fixed.size(); ++k) {
-    value_of[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
-    if (is_fixed_[fixed[k]]) kept_values[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
+    const double value = fixed_values[static_cast<Eigen::Index>(k)];
+    value_of[fixed[k]] = value;
+    if (is_fixed_[fixed[k]] && value != 0.0)
+      for (SparseMatrix::InnerIterator it(system_, fixed[k]); it; ++it) reduced[it.row()] -= it.value() * value;
   }
-  const Eigen::VectorXd reduced = rhs - system_ * kept_values;
 
   const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
   const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
-  Eigen::MatrixXd columns = Eigen::MatrixXd::Zero(n, extra + 1);  // [b_F − A_FK·x_K, B]
+  const auto unknown = [&](Eigen::Index j) { return j < freed ? newly_free[j] : newly_fixed[j - freed]; };
+  // One block solve for the right-hand side and the columns of B not kept from an earlier solve.
+  std::vector<Eigen::Index> missing;
+  for (Eigen::Index j = 0; j < extra; ++j)
+    if (!columns_.count(unknown(j))) missing.push_back(j);
+  Eigen::MatrixXd block = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(missing.size()) + 1);
   for (Eigen::Index v = 0; v < n; ++v)
-    if (!is_fixed_[v]) columns(v, 0) = reduced[v];
-  for (Eigen::Index j = 0; j < freed; ++j)
-    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
-      if (!is_fixed_[it.row()]) columns(it.row(), 1 + j) = it.value();
-  for (Eigen::Index j = freed; j < extra; ++j) columns(newly_fixed[j - freed], 1 + j) = 1.0;
-  const Eigen::MatrixXd solved = factor_.solve(columns);  // [A_FF⁻¹(b_F − A_FK·x_K), A_FF⁻¹·B]
+    if (!is_fixed_[v]) block(v, 0) = reduced[v];
+  for (size_t k = 0; k < missing.size(); ++k) {
+    const Eigen::Index j = missing[k];
+    if (j < freed) {
+      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+        if (!is_fixed_[it.row()]) block(it.row(), static_cast<Eigen::Index>(k) + 1) = it.value();
+    } else {
+      block(newly_fixed[j - freed], static_cast<Eigen::Index>(k) + 1) = 1.0;
+    }
+  }
+  const Eigen::MatrixXd block_solved = factor_.solve(block);
+  Eigen::MatrixXd solved(n, extra + 1);  // [A_FF⁻¹(b_F − A_FK·x_K), A_FF⁻¹·B]
+  solved.col(0) = block_solved.col(0);
+  for (Eigen::Index j = 0, next = 1; j < extra; ++j)
+    solved.col(j + 1) = next <= static_cast<Eigen::Index>(missing.size()) && missing[next - 1] == j
+                            ? block_solved.col(next++)
+                            : columns_.at(unknown(j));
+  if (columns_.size() + missing.size() > column_capacity_) columns_.clear();
+  for (size_t k = 0; k < missing.size() && columns_.size() < column_capacity_; ++k)
+    columns_.emplace(unknown(missing[k]), block_solved.col(static_cast<Eigen::Index>(k) + 1));
 
   Eigen::VectorXd x = solved.col(0);
   if (extra > 0) {

@@ -4,6 +4,7 @@
 #include "cholmod_factor.hpp"
 #include "operators.hpp"
 
+#include <unordered_map>
 #include <vector>
 
 namespace rilievo {
@@ -29,13 +30,24 @@ class ConstrainedSystem {
   // How many unknowns are fixed in one of the sets and free in the other: the extra columns a
   // solve with `fixed` costs.
   size_t difference(const std::vector<int>& fixed) const;
+  // How many of those columns a solve with `fixed` must solve for: the others are kept from
+  // earlier solves (up to kept_column_bytes of them), so a second solve with the same
+  // difference (another β, α or right-hand side) costs one column.
+  size_t unsolved_columns(const std::vector<int>& fixed) const;
   const std::vector<int>& fixed() const { return fixed_; }
 
+  static constexpr double kept_column_bytes = 256e6;
+
  private:
+  std::vector<int> differing(const std::vector<int>& fixed) const;  // fixed in one set, free in the other
+
   const SparseMatrix& system_;
   std::vector<int> fixed_;
   std::vector<bool> is_fixed_;
   CholmodFactor factor_;
+  // A_FF⁻¹·B's column per unknown fixed or freed relative to this system's set (see solve()).
+  mutable std::unordered_map<int, Eigen::VectorXd> columns_;
+  size_t column_capacity_;
 };
 
 // One-off: analyses, factors and solves (tests, benchmark).

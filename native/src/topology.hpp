@@ -27,5 +27,7 @@ struct PartLabels {
 };
 
 PartLabels label_parts(const Adjacency& adjacency);
+// The same labels, from the faces alone (no adjacency needed).
+PartLabels label_parts(int vertex_count, const Faces& faces);
 
 }  // namespace rilievo

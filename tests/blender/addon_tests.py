@@ -10,6 +10,7 @@ import json
 import os
 import sys
 import tempfile
+import time
 import traceback
 
 import bpy
@@ -160,9 +161,20 @@ def _(args):
     settings.alpha = 0.25  # the slider: its update re-solves in place
     after = world_vertices(relief)
     assert not np.allclose(before, after), "Live did not re-solve"
-    assert abs(json.loads(relief["rilievo_report"])["quality"]["depth_ratio"]) > 0
-    bpy.context.view_layer.objects.active = relief
+    # The quality figures wait for the slider to rest: a timer measures them (timers do not run
+    # in the background, so the test calls it once the delay has passed).
+    assert not json.loads(relief["rilievo_report"])["quality"]["measured"]
+    assert json.loads(bpy.context.scene.rilievo.last_summary)["mna"] is None
     from rilievo import operators
+    assert bpy.app.timers.is_registered(operators.measure_live_quality)
+    assert operators.measure_live_quality() > 0.0, "measured before the slider rested"
+    time.sleep(operators.QUALITY_DELAY)
+    assert operators.measure_live_quality() is None
+    quality = json.loads(relief["rilievo_report"])["quality"]
+    assert quality["measured"] and quality["depth_ratio"] > 0 and quality["mna_deg"] > 0
+    assert json.loads(bpy.context.scene.rilievo.last_summary)["mna"] == quality["mna_deg"]
+    bpy.app.timers.unregister(operators.measure_live_quality)
+    bpy.context.view_layer.objects.active = relief
     kept = operators.LIVE_SOLVERS[relief["rilievo_solver"]].solver
     # An artist's edit of the groups: Re-solve updates the kept solver instead of starting again.
     taken = set().union(*(group_members(relief, g) for g in ("rilievo_back", "rilievo_attach", "rilievo_connect")))

@@ -131,9 +131,49 @@ def screenshot():
         else:
             passed("undo removes the relief")
         undo_each_operator(window, area, region)
+        move_live_slider(window, area, region)
     except Exception:
         traceback.print_exc()
         fail("taking the screenshot")
+        finish()
+
+
+def move_live_slider(window, area, region):
+    """With Live on, α moves the relief at once; its quality figures follow when the slider rests."""
+    import json
+    settings = bpy.context.scene.rilievo
+    settings.live = True
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+        bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True)
+    relief = next(obj for obj in bpy.data.objects if "rilievo_solver" in obj)  # the one Live keeps
+    bpy.context.view_layer.objects.active = relief
+    before = positions(relief.name)
+    settings.alpha = 0.3
+    import numpy as np
+    if np.allclose(positions(relief.name), before):
+        fail("moving α with Live on did not re-solve the relief")
+    if json.loads(settings.last_summary)["mna"] is not None:
+        fail("the quality figures were measured while the slider moved")
+    state["live_moved"] = time.monotonic()
+    bpy.app.timers.register(live_quality_measured, first_interval=0.2)
+
+
+def live_quality_measured():
+    import json
+    from rilievo import operators
+    figures = json.loads(bpy.context.scene.rilievo.last_summary)
+    waited = time.monotonic() - state["live_moved"]
+    if figures["mna"] is None:
+        if waited > 10.0:
+            fail("the quality figures of the Live relief were never measured")
+            finish()
+        return 0.2
+    if waited < operators.QUALITY_DELAY:
+        fail(f"the quality figures came {waited:.2f} s after the slider moved, before it rested")
+    else:
+        passed(f"Live: the relief at once, its quality figures {waited:.1f} s later (mNA {figures['mna']:.1f}°)")
+    bpy.context.scene.rilievo.live = False
     finish()
 
 

@@ -36,7 +36,7 @@ Surface detailed_surface() {
 
 TEST(StageEnhance, BetaOneKeepsOriginalNormals) {
   const Surface s = detailed_surface();
-  const Vertices enhanced = enhanced_normals(s.normals, s.adjacency, 1.0, 10);
+  const Vertices enhanced = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 1.0);
   for (Eigen::Index v = 0; v < s.normals.rows(); ++v)
     if (s.normals(v, 2) > 0.0) {
       EXPECT_LT((enhanced.row(v) - s.normals.row(v)).norm(), 1e-9) << "vertex " << v;
@@ -45,9 +45,9 @@ TEST(StageEnhance, BetaOneKeepsOriginalNormals) {
 
 TEST(StageEnhance, BetaZeroGivesSmoothedNormals) {
   const Surface s = detailed_surface();
-  const Vertices smoothed = enhanced_normals(s.normals, s.adjacency, 0.0, 10);
+  const Vertices smoothed = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 0.0);
   // Without smoothing passes n° is n itself.
-  const Vertices unsmoothed = enhanced_normals(s.normals, s.adjacency, 0.0, 0);
+  const Vertices unsmoothed = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 0), 0.0);
   double spread_in = 0.0, spread_out = 0.0, moved = 0.0;
   for (Eigen::Index v = 0; v < s.normals.rows(); ++v) {
     if (s.normals(v, 2) <= 0.0) continue;
@@ -76,7 +76,7 @@ TEST(StageEnhance, BetaZeroRemovesNoiseFromASphere) {
     const Eigen::Vector3d n = sphere.vertices.row(v).transpose() + Eigen::Vector3d(noise(random), noise(random), noise(random));
     noisy.row(v) = n.normalized();
   }
-  const Vertices smoothed = enhanced_normals(noisy, adjacency, 0.0, 10);
+  const Vertices smoothed = enhanced_normals(noisy, smoothed_normals(noisy, adjacency, 10), 0.0);
   double before = 0.0, after = 0.0;
   int facing = 0;
   for (Eigen::Index v = 0; v < noisy.rows(); ++v) {
@@ -94,7 +94,7 @@ TEST(StageEnhance, BetaZeroKeepsAUniformField) {
   const Mesh plane = shapes::height_field(6, [](double x, double y) { return 0.2 * x - 0.1 * y; });
   const Adjacency adjacency = vertex_adjacency(static_cast<int>(plane.vertices.rows()), plane.faces);
   const Vertices normals = vertex_normals(plane.vertices, plane.faces);
-  const Vertices smoothed = enhanced_normals(normals, adjacency, 0.0, 10);
+  const Vertices smoothed = enhanced_normals(normals, smoothed_normals(normals, adjacency, 10), 0.0);
   EXPECT_LT((smoothed - normals).cwiseAbs().maxCoeff(), 1e-12);
 }
 
@@ -107,7 +107,7 @@ TEST(StageEnhance, BetaZeroSpreadsALoneTilt) {
   const int centre = 4 * 9 + 4;
   const Eigen::Vector3d tilt = Eigen::Vector3d(0.3, 0.1, 1.0).normalized();
   normals.row(centre) = tilt;
-  const Vertices smoothed = enhanced_normals(normals, adjacency, 0.0, 3);
+  const Vertices smoothed = enhanced_normals(normals, smoothed_normals(normals, adjacency, 3), 0.0);
   const Eigen::Vector3d at_centre = smoothed.row(centre);
   EXPECT_GT(angle(at_centre, Eigen::Vector3d::UnitZ()), 0.0);
   EXPECT_LT(angle(at_centre, Eigen::Vector3d::UnitZ()), angle(tilt, Eigen::Vector3d::UnitZ()));
@@ -118,8 +118,8 @@ TEST(StageEnhance, BetaZeroSpreadsALoneTilt) {
 
 TEST(StageEnhance, BetaTwoDoublesTheAngle) {
   const Surface s = detailed_surface();
-  const Vertices base = enhanced_normals(s.normals, s.adjacency, 0.0, 10);
-  const Vertices doubled = enhanced_normals(s.normals, s.adjacency, 2.0, 10);
+  const Vertices base = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 0.0);
+  const Vertices doubled = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 2.0);
   int checked = 0;
   for (Eigen::Index v = 0; v < s.normals.rows(); ++v) {
     if (s.normals(v, 2) <= 0.0) continue;
@@ -138,7 +138,7 @@ TEST(StageEnhance, BetaTwoDoublesTheAngle) {
 TEST(StageEnhance, NormalsFacingAwayAreUnchanged) {
   const Surface s = detailed_surface();
   for (const double beta : {0.0, 0.5, 2.0, 3.0}) {
-    const Vertices enhanced = enhanced_normals(s.normals, s.adjacency, beta, 10);
+    const Vertices enhanced = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), beta);
     int away = 0;
     for (Eigen::Index v = 0; v < s.normals.rows(); ++v)
       if (s.normals(v, 2) <= 0.0) {
@@ -153,7 +153,7 @@ TEST(StageEnhance, NormalsFacingAwayAreUnchanged) {
   Vertices normals = Vertices::Zero(plane.vertices.rows(), 3);
   normals.col(2).setOnes();
   normals.row(4) << 1.0, 0.0, 0.0;
-  EXPECT_EQ(enhanced_normals(normals, adjacency, 2.0, 5).row(4), normals.row(4));
+  EXPECT_EQ(enhanced_normals(normals, smoothed_normals(normals, adjacency, 5), 2.0).row(4), normals.row(4));
 }
 
 TEST(StageEnhance, FlatMeshWithItsOwnNormalsKeepsItsDepths) {
@@ -195,7 +195,7 @@ TEST(StageEnhance, TiltedTargetRotatesTheTriangle) {
 TEST(StageEnhance, CornerDepthsKeepEachFaceCentre) {
   // Rotation about the centre: the mean of a face's corner depths is its centre's depth.
   const Surface s = detailed_surface();
-  const Vertices enhanced = enhanced_normals(s.normals, s.adjacency, 2.0, 10);
+  const Vertices enhanced = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 2.0);
   const FaceCorners depths = target_corner_depths(s.mesh.vertices, s.mesh.faces, enhanced, {});
   for (Eigen::Index f = 0; f < s.mesh.faces.rows(); ++f) {
     double centre = 0.0;

@@ -343,6 +343,42 @@ TEST(StageSolver, AnotherFixedSetOnTheKeptFactorMatchesItsOwnFactorization) {
   EXPECT_GT((updated - own).cwiseAbs().maxCoeff(), 1e-3 * fresh.cwiseAbs().maxCoeff());
 }
 
+TEST(StageSolver, KeptColumnsServeTheNextSolveWithTheSameDifference) {
+  // After one solve with another fixed set, its Schur columns are kept: a second one with new
+  // values and a new right-hand side needs none solved again, and still gives a factorization's
+  // answer; one more fixed unknown needs one more.
+  const FlatSystem flat = flat_bilaplacian(12, 1);
+  const Eigen::Index n = flat.mesh.vertices.rows();
+  const CholmodAnalysis analysis(flat.system);
+  const ConstrainedSystem kept(flat.system, analysis, flat.fixed);
+  std::vector<int> other(flat.fixed.begin() + 5, flat.fixed.end());
+  for (int v = 0; v < n && other.size() < flat.fixed.size() + 4; ++v)
+    if (!std::binary_search(flat.fixed.begin(), flat.fixed.end(), v) && v % 5 == 2) other.push_back(v);
+  std::sort(other.begin(), other.end());
+  ASSERT_EQ(kept.unsolved_columns(other), 5u + 9u);
+
+  const auto rhs_with = [&](double phase) {
+    Eigen::VectorXd rhs(n);
+    for (Eigen::Index v = 0; v < n; ++v) rhs[v] = std::sin(0.29 * v + phase);
+    return rhs;
+  };
+  const Eigen::Index m = static_cast<Eigen::Index>(other.size());
+  kept.solve(rhs_with(0.0), other, Eigen::VectorXd::LinSpaced(m, 0.0, 1.0));
+  EXPECT_EQ(kept.unsolved_columns(other), 0u);
+  const Eigen::VectorXd values = Eigen::VectorXd::LinSpaced(m, 1.0, -0.5);
+  const Eigen::VectorXd again = kept.solve(rhs_with(1.3), other, values);
+  const Eigen::VectorXd fresh = solve_constrained(flat.system, other, rhs_with(1.3), values);
+  EXPECT_LT((again - fresh).cwiseAbs().maxCoeff(), 1e-10 * fresh.cwiseAbs().maxCoeff());
+
+  std::vector<int> one_more = other;
+  for (int v = 0; v < n; ++v)
+    if (!std::binary_search(other.begin(), other.end(), v) && !std::binary_search(flat.fixed.begin(), flat.fixed.end(), v)) {
+      one_more.insert(std::upper_bound(one_more.begin(), one_more.end(), v), v);
+      break;
+    }
+  EXPECT_EQ(kept.unsolved_columns(one_more), 1u);
+}
+
 TEST(StageSolver, FreeingEveryConstraintIsRefused) {
   // The bi-Laplacian alone leaves constants and linear functions free: nothing fixed is singular.
   const FlatSystem flat = flat_bilaplacian(6, 1);

@@ -106,6 +106,18 @@ def test_solver_resolves_alpha_with_the_same_handles():
         solver.resolve_alpha(1.5)
 
 
+def test_a_live_resolve_leaves_quality_for_later():
+    vertices, faces = bumps(30)
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    measured = solver.resolve_alpha(0.3)["report"]["quality"]
+    quick = solver.resolve_alpha(0.3, measure=False)
+    assert not quick["report"]["quality"]["measured"] and quick["report"]["quality"]["mna_deg"] == 0.0
+    assert "quality" not in quick["report"]["seconds"]
+    later = solver.measure_quality()
+    assert later["report"]["quality"] == measured
+    assert np.array_equal(later["depth"], quick["depth"])
+
+
 def test_solver_resolves_edited_handles_like_a_fresh_run():
     vertices, faces = bumps(40)
     solver = _rilievo.ReliefSolver(vertices, faces)

@@ -15,6 +15,7 @@ namespace rilievo {
 
 // Measured in the relief frame against the rotated input, over its front-visible vertices.
 struct Quality {
+  bool measured = true;             // false when a re-solve left the figures out (all 0 then)
   double mna_deg = 0.0;             // mean angle between input and relief vertex normals
   double normal_psnr_db = 0.0;      // PSNR of the front-view normal maps (512 px)
   double front_visible_kept = 0.0;  // share of front-visible vertices still front-visible
@@ -93,6 +94,10 @@ Relief make_relief(const Mesh& mesh, const ReliefParams& params,
                    const std::optional<HandleSets>& handles = std::nullopt,
                    const ProgressFn& progress = {});
 
+// Whether a re-solve measures the quality figures too, or leaves them for measure_quality():
+// they take as long as the re-solve itself, and a slider moved live needs the relief first.
+enum class Measure { Quality, ReliefOnly };
+
 // Keeps everything that depends only on the mesh and the view — operators, the system's analysis
 // and its factorizations — so a change of α or β re-solves with a new right-hand side, and a
 // change of a few handles with a small update of a kept factorization.
@@ -108,16 +113,18 @@ class ReliefSolver {
   const Relief& relief() const;
   // Re-solves for another β (empty = auto) without factoring the system again, unless the
   // new depths cut a front-visible vertex and the active set must grow.
-  const Relief& resolve_beta(std::optional<double> beta);
+  const Relief& resolve_beta(std::optional<double> beta, Measure measure = Measure::Quality);
   // Re-solves for another α (and β) with the same handles: α moves the initial depths and the
   // targets, not the matrix, so the kept factorization serves. The result equals a fresh run
   // given these handles.
-  const Relief& resolve_alpha(double alpha, std::optional<double> beta);
+  const Relief& resolve_alpha(double alpha, std::optional<double> beta, Measure measure = Measure::Quality);
   // Re-solves with other handle sets (the input's vertex indices, as an artist edited them),
   // keeping α and β: the operators, the analysis and the factorizations serve, and a few handles
   // added or removed cost a few columns of a block solve on a kept factorization instead of a
   // factorization. The result equals a fresh run given these handles.
-  const Relief& resolve_handles(const HandleSets& handles);
+  const Relief& resolve_handles(const HandleSets& handles, Measure measure = Measure::Quality);
+  // The quality figures of the current relief, when its re-solve left them out.
+  const Relief& measure_quality();
   int factorizations() const;  // numeric factorizations of the system so far
 
  private:
