@@ -1,5 +1,6 @@
 // rilievo_bench: the pipeline's time per stage and peak memory on generated and real meshes,
-// against a bare CHOLMOD factor + solve of the same constrained system in the same process.
+// against a bare CHOLMOD factor + solve of the same constrained system in the same process,
+// timed just before and just after the pipeline.
 // Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
 #include "frame.hpp"
 #include "operators.hpp"
@@ -83,8 +84,13 @@ HandleSets edit_handles(const Relief& relief, int* changed) {
 nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view) {
   ReliefParams params;
   params.frame.view = view;
+  // The bare factor + solve runs just before and just after the pipeline, on the system the
+  // pipeline solves last (an untimed run finds it), and the ratio is taken against their mean:
+  // the speed of this machine drifts between runs by up to 1.5×.
+  const double bare_before = bare_factor_and_solve(mesh, params, make_relief(mesh, params));
   ReliefSolver solver(mesh, params);
   const Relief relief = solver.relief();
+  const double bare_after = bare_factor_and_solve(mesh, params, relief);
   nlohmann::json result = {{"mesh", name},
                            {"vertices", mesh.vertices.rows()},
                            {"parts", relief.input.parts},
@@ -93,7 +99,8 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
                            {"guards", relief.guards.size()},
                            {"factorizations", solver.factorizations()}};
   for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
-  result["bare"] = bare_factor_and_solve(mesh, params, relief);
+  result["bare"] = 0.5 * (bare_before + bare_after);
+  result["bare_spread"] = {bare_before, bare_after};
   // Re-solves on the kept factorizations: another β, another α, edited handles.
   const double solve_seconds = result["stages"]["solve"].get<double>();
   const auto solve_stage = [](const Relief& r) {
@@ -101,9 +108,11 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
       if (stage.stage == "solve") return stage.seconds;
     return 0.0;
   };
-  result["beta_resolve"] = solver.resolve_beta(2.0).total_seconds;
+  // β and α as Live moves them: the relief first, its quality figures when the slider rests.
+  result["beta_resolve"] = solver.resolve_beta(2.0, Measure::ReliefOnly).total_seconds;
   for (const StageTime& stage : solver.relief().seconds) result["beta_stages"][stage.stage] = stage.seconds;
-  result["alpha_resolve"] = solver.resolve_alpha(0.3, std::nullopt).total_seconds;
+  result["beta_quality"] = solver.measure_quality().total_seconds - result["beta_resolve"].get<double>();
+  result["alpha_resolve"] = solver.resolve_alpha(0.3, std::nullopt, Measure::ReliefOnly).total_seconds;
   result["first_solve"] = solve_seconds;
   int changed = 0;
   const HandleSets edited = edit_handles(solver.resolve_alpha(params.locate.alpha, std::nullopt), &changed);
@@ -231,8 +240,9 @@ int main(int argc, char** argv) {
   table << "---:|\n";
   std::ostringstream resolves;
   resolves << "| mesh | vertices | first run s | β re-solve s | β / first | α re-solve s | α / first | "
-              "handles changed | handles re-solve s | handles / bare | factorizations (first run, handles) |\n"
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+              "then quality s | handles changed | handles re-solve s | handles / bare | "
+              "factorizations (first run, handles) |\n"
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<nlohmann::json> measured;
   for (const Case& c : cases) {
     std::cerr << "bench: " << c.name << " ..." << std::endl;
@@ -254,16 +264,18 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line, " %.0f |\n", r["peak_mb"].get<double>());
     table << line;
     const double first = r["total"].get<double>();
-    std::snprintf(line, sizeof line, "| %s | %lld | %.2f | %.3f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %d, %d |\n",
+    std::snprintf(line, sizeof line, "| %s | %lld | %.2f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %.3f | %.3f | %d, %d |\n",
                   c.name.c_str(), r["vertices"].get<long long>(), first, r["beta_resolve"].get<double>(),
                   r["beta_resolve"].get<double>() / first, r["alpha_resolve"].get<double>(),
-                  r["alpha_resolve"].get<double>() / first, r["handles_changed"].get<int>(),
+                  r["alpha_resolve"].get<double>() / first, r["beta_quality"].get<double>(), r["handles_changed"].get<int>(),
                   r["handles_resolve"].get<double>(), r["handles_resolve"].get<double>() / r["bare"].get<double>(),
                   r["factorizations"].get<int>(), r["handles_factorizations"].get<int>());
     resolves << line;
     std::cerr << "bench: " << c.name << ": " << r.dump() << std::endl;
   }
-  table << "\nRe-solves on the kept factorizations (another β, another α, edited handles):\n\n" << resolves.str();
+  table << "\nRe-solves on the kept factorizations: another β and another α as Live makes them (the relief, then its "
+           "quality figures once the slider rests), and edited handles as Re-solve makes them (quality included):\n\n"
+        << resolves.str();
   std::cout << table.str();
   if (!out.empty()) {
     std::ofstream(out) << table.str();

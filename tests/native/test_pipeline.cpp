@@ -83,7 +83,7 @@ TEST(Pipeline, BiLaplacianHasNoCuspWhereLaplacianHasOne) {
 TEST(Pipeline, AllBackHandlesKeepDepthOrderBetterThanAttachingPointsAlone) {
   // Fig. 5: constraining only the attaching points lets parts sink into others, so less of
   // what the viewer saw stays in sight. (The normals' mean angle does not tell the two apart
-  // here: 11.9° and 10.8°.)
+  // here: 11.9° and 10.7°.)
   const Mesh mesh = shapes::skeleton(3);
   const Relief paper = make_relief(mesh, with_method(Method::Paper, 0.7));
   const Relief attach_only = make_relief(mesh, with_method(Method::AttachOnly, 0.7));
