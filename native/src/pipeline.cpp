@@ -211,9 +211,9 @@ void ReliefSolver::State::prepare() {
   const int n = static_cast<int>(weld.surface.vertices.rows());
   normalized = to_normalized(frame, weld.surface.vertices);
   if (solves()) {
-    // The system depends on the mesh only. Its ordering (METIS, single-threaded, as long as a
-    // factorization at 100k vertices) starts first and runs on the other core while the rest
-    // of the stages work out the handles, targets and enhancement.
+    // The system depends on the mesh only. Its ordering (on large meshes METIS, single-threaded,
+    // as long as a factorization at 100k vertices) starts first and runs on the other core while
+    // the rest of the stages work out the hygiene report, handles, targets and enhancement.
     stiffness = cotangent_stiffness(normalized, faces());
     mass = lumped_mass(normalized, faces());
     system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
