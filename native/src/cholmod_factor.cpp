@@ -2,6 +2,8 @@
 
 #include <cholmod.h>
 
+#include <algorithm>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 
@@ -77,6 +79,7 @@ struct CholmodFactor::Impl {
   Common common;
   cholmod_factor* factor = nullptr;
   Eigen::Index n = 0;
+  std::vector<SuiteSparse_long> position;  // of each unknown in the factor's order: P's inverse
   ~Impl() {
     if (factor) cholmod_l_free_factor(&factor, &common.common);
   }
@@ -99,6 +102,9 @@ CholmodFactor::CholmodFactor(const CholmodAnalysis& analysis, const Eigen::Spars
                                      "no handle, or faces so degenerate that they connect nothing)";
     throw std::runtime_error(reason);
   }
+  const auto* order = static_cast<const SuiteSparse_long*>(impl_->factor->Perm);
+  impl_->position.resize(static_cast<size_t>(impl_->n));
+  for (Eigen::Index k = 0; k < impl_->n; ++k) impl_->position[order[k]] = k;
 }
 
 CholmodFactor::CholmodFactor(const Eigen::SparseMatrix<double>& matrix)
@@ -122,6 +128,87 @@ Eigen::MatrixXd CholmodFactor::solve(const Eigen::MatrixXd& rhs) const {
   Eigen::MatrixXd result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(x->x), impl_->n, rhs.cols());
   cholmod_l_free_dense(&x, common);
   return result;
+}
+
+namespace {
+
+// x = op(b) for CHOLMOD's solve systems (P, L, Lt, Pt), applied in turn.
+Eigen::VectorXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::VectorXd& rhs,
+                            std::initializer_list<int> steps) {
+  const Eigen::Index n = rhs.size();
+  cholmod_dense* current = cholmod_l_allocate_dense(n, 1, n, CHOLMOD_REAL, common);
+  if (!current) throw std::runtime_error("CHOLMOD could not allocate the right-hand side (out of memory?)");
+  Eigen::Map<Eigen::VectorXd>(static_cast<double*>(current->x), n) = rhs;
+  for (const int step : steps) {
+    cholmod_dense* next = cholmod_l_solve(step, factor, current, common);
+    cholmod_l_free_dense(&current, common);
+    if (!next) throw std::runtime_error("CHOLMOD's solve failed (out of memory?)");
+    current = next;
+  }
+  Eigen::VectorXd result = Eigen::Map<const Eigen::VectorXd>(static_cast<const double*>(current->x), n);
+  cholmod_l_free_dense(&current, common);
+  return result;
+}
+
+}  // namespace
+
+Eigen::VectorXd CholmodFactor::forward(const Eigen::VectorXd& rhs) const {
+  if (rhs.size() != impl_->n) throw std::invalid_argument("the right-hand side is not the system's size");
+  return solve_steps(impl_->factor, &impl_->common.common, rhs, {CHOLMOD_P, CHOLMOD_L});
+}
+
+Eigen::VectorXd CholmodFactor::backward(const Eigen::VectorXd& forwarded) const {
+  if (forwarded.size() != impl_->n) throw std::invalid_argument("the right-hand side is not the system's size");
+  return solve_steps(impl_->factor, &impl_->common.common, forwarded, {CHOLMOD_Lt, CHOLMOD_Pt});
+}
+
+std::vector<CholmodFactor::SparseColumn> CholmodFactor::forward(const std::vector<SparseColumn>& columns) const {
+  cholmod_common* common = &impl_->common.common;
+  const Eigen::Index n = impl_->n;
+  size_t widest = 1;
+  for (const SparseColumn& column : columns) widest = std::max(widest, column.size());
+  cholmod_dense* b = cholmod_l_zeros(n, 1, CHOLMOD_REAL, common);
+  cholmod_sparse* b_rows = cholmod_l_allocate_sparse(n, 1, widest, 1, 1, 0, CHOLMOD_PATTERN, common);
+  cholmod_dense *y = nullptr, *work_y = nullptr, *work_e = nullptr;
+  cholmod_sparse* y_rows = nullptr;
+  const auto release = [&] {
+    cholmod_l_free_dense(&b, common);
+    cholmod_l_free_sparse(&b_rows, common);
+    cholmod_l_free_dense(&y, common);
+    cholmod_l_free_dense(&work_y, common);
+    cholmod_l_free_dense(&work_e, common);
+    cholmod_l_free_sparse(&y_rows, common);
+  };
+  if (!b || !b_rows) {
+    release();
+    throw std::runtime_error("CHOLMOD could not allocate a right-hand side (out of memory?)");
+  }
+  auto* values = static_cast<double*>(b->x);
+  auto* rows = static_cast<SuiteSparse_long*>(b_rows->i);
+  std::vector<SparseColumn> solved;
+  solved.reserve(columns.size());
+  for (const SparseColumn& column : columns) {
+    for (size_t k = 0; k < column.size(); ++k) {
+      rows[k] = impl_->position[column[k].first];
+      values[rows[k]] = column[k].second;
+    }
+    static_cast<SuiteSparse_long*>(b_rows->p)[1] = static_cast<SuiteSparse_long>(column.size());
+    if (!cholmod_l_solve2(CHOLMOD_L, impl_->factor, b, b_rows, &y, &y_rows, &work_y, &work_e, common)) {
+      release();
+      throw std::runtime_error("CHOLMOD's sparse solve failed (out of memory?)");
+    }
+    for (size_t k = 0; k < column.size(); ++k) values[rows[k]] = 0.0;
+    const auto* reached = static_cast<const SuiteSparse_long*>(y_rows->i);
+    const SuiteSparse_long count = static_cast<const SuiteSparse_long*>(y_rows->p)[1];
+    SparseColumn out;
+    out.reserve(static_cast<size_t>(count));
+    for (SuiteSparse_long k = 0; k < count; ++k)
+      out.emplace_back(reached[k], static_cast<const double*>(y->x)[reached[k]]);
+    std::sort(out.begin(), out.end());
+    solved.push_back(std::move(out));
+  }
+  release();
+  return solved;
 }
 
 }  // namespace rilievo

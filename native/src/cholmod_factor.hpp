@@ -7,6 +7,8 @@
 #include <Eigen/SparseCore>
 
 #include <memory>
+#include <utility>
+#include <vector>
 
 namespace rilievo {
 
@@ -43,6 +45,18 @@ class CholmodFactor {
   // One right-hand side per column; CHOLMOD solves the columns together (BLAS-3), which makes a
   // block of columns much cheaper than as many single solves.
   Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;
+
+  // The two halves of solve() for one right-hand side: forward gives L⁻¹·P·b, backward
+  // Pᵀ·L⁻ᵀ·f, and backward(forward(b)) = A⁻¹·b.
+  Eigen::VectorXd forward(const Eigen::VectorXd& rhs) const;
+  Eigen::VectorXd backward(const Eigen::VectorXd& forwarded) const;
+
+  // (row, value) pairs, rows ascending.
+  using SparseColumn = std::vector<std::pair<Eigen::Index, double>>;
+  // y = L⁻¹·P·b for each sparse b, where P·A·Pᵀ = L·Lᵀ: each touches only the rows its entries
+  // reach in the elimination tree (a few thousand at 100k unknowns, not all of them), and
+  // bᵀ·A⁻¹·c = y_b·y_c is all a Schur complement needs of them.
+  std::vector<SparseColumn> forward(const std::vector<SparseColumn>& columns) const;
   Eigen::Index size() const;
 
  private:

@@ -399,17 +399,17 @@ void ReliefSolver::State::enhance() {
       corner_divergence(normalized, faces(), target_corner_depths(compressed, faces(), enhanced, face_sign));
 }
 
-// Solves with `fixed` held: on the kept factorization that needs the fewest new block-solve
-// columns for it when the Schur complement of the difference costs less than a factorization,
-// else on a new one (numeric work only: the analysis is shared). Kept: the first factorization
-// (of the set a run starts from) and the two used last.
+// Solves with `fixed` held: on the kept factorization that needs the fewest new forward solves
+// for it when the Schur complement of the difference costs less than a factorization, else on
+// a new one (numeric work only: the analysis is shared). Kept: the first factorization (of the
+// set a run starts from) and the two used last.
 Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) {
   constexpr size_t kept_factorizations = 3;
-  constexpr double column_memory_limit = 1e9;  // bytes of block-solve columns
   // Measured on the benchmark's meshes: a solve runs at a quarter to a sixth of the
-  // factorization's flop rate, and each extra column of a block solve costs 0.3 (20k vertices)
-  // to 0.5 (134k) of a single solve; the larger figures keep the choice on the safe side.
-  constexpr double solve_rate_penalty = 6.0, block_column_share = 0.5;
+  // factorization's flop rate, and the sparse forward solve of one unknown of a difference
+  // costs about a twentieth of a solve at 100k vertices; the larger figures keep the choice on
+  // the safe side. An update costs one solve, those forward solves and the Schur complement's LU.
+  constexpr double solve_rate_penalty = 6.0, forward_share = 0.1;
   if (!analysis) analysis.emplace(pending_analysis.get());
   auto nearest = solvers.end();
   size_t unsolved = 0, distance = 0;
@@ -417,12 +417,11 @@ Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, co
     const size_t u = kept->unsolved_columns(fixed), d = kept->difference(fixed);
     if (nearest == solvers.end() || u < unsolved || (u == unsolved && d < distance)) nearest = kept, unsolved = u, distance = d;
   }
+  const double dense = static_cast<double>(distance);  // the Schur complement's side: its LU costs about 2·d³
   const double update_flops =
-      solve_rate_penalty * 4.0 * analysis->factor_nonzeros() * (1.0 + block_column_share * static_cast<double>(unsolved));
-  const bool update_pays =
-      nearest != solvers.end() &&
-      (distance == 0 || (update_flops < analysis->factor_flops() &&
-                         (static_cast<double>(distance) + 1.0) * 8.0 * static_cast<double>(rhs.size()) < column_memory_limit));
+      solve_rate_penalty * 4.0 * analysis->factor_nonzeros() * (1.0 + forward_share * static_cast<double>(unsolved)) +
+      2.0 * dense * dense * dense;
+  const bool update_pays = nearest != solvers.end() && (distance == 0 || update_flops < analysis->factor_flops());
   if (update_pays) {
     if (nearest != solvers.begin()) solvers.splice(solvers.end(), solvers, nearest);
   } else {

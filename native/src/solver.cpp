@@ -39,8 +39,7 @@ ConstrainedSystem::ConstrainedSystem(const SparseMatrix& system, const CholmodAn
     : system_(system),
       fixed_(std::move(fixed)),
       is_fixed_(membership(fixed_, system.rows())),
-      factor_(analysis, decoupled(system, is_fixed_)),
-      column_capacity_(static_cast<size_t>(kept_column_bytes / (8.0 * static_cast<double>(std::max<Eigen::Index>(1, system.rows()))))) {}
+      factor_(analysis, decoupled(system, is_fixed_)) {}
 
 std::vector<int> ConstrainedSystem::differing(const std::vector<int>& fixed) const {
   std::vector<int> either;
@@ -52,7 +51,7 @@ size_t ConstrainedSystem::difference(const std::vector<int>& fixed) const { retu
 
 size_t ConstrainedSystem::unsolved_columns(const std::vector<int>& fixed) const {
   const std::vector<int> either = differing(fixed);
-  return static_cast<size_t>(std::count_if(either.begin(), either.end(), [&](int v) { return !columns_.count(v); }));
+  return static_cast<size_t>(std::count_if(either.begin(), either.end(), [&](int v) { return !forward_.count(v); }));
 }
 
 Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) const {
@@ -64,7 +63,11 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const Eigen
 //   [A_FF  B] [x_F]   [b_F − A_FK·x_K]
 //   [Bᵀ    D] [ y ] = [s            ]     B = [A_FR  E_Gᵀ],  D = [A_RR 0; 0 0],  y = [x_R; λ],
 // with K the unknowns fixed in both and s = [b_R − A_RK·x_K; x_G]. Its Schur complement
-// S = D − Bᵀ·A_FF⁻¹·B is |R| + |G| square, and A_FF⁻¹ comes from the kept factor.
+// S = D − Bᵀ·A_FF⁻¹·B is |R| + |G| square. B's columns are sparse, and so are their forward
+// solves Y = L⁻¹·P·B on the kept factor (P·A_FF·Pᵀ = L·Lᵀ): Bᵀ·A_FF⁻¹·B = Yᵀ·Y. With
+// f = L⁻¹·P·(b_F − A_FK·x_K), y solves S·y = s − Yᵀ·f and x_F = Pᵀ·L⁻ᵀ·(f − Y·y): one forward and
+// one backward solve, as many as without the difference, and a sparse forward solve per unknown
+// in it (kept for the next solve with it, and S's factorization too).
 Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed,
                                          const Eigen::VectorXd& fixed_values) const {
   const Eigen::Index n = system_.rows();
@@ -83,79 +86,86 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::
     if (is_fixed_[fixed[k]] && value != 0.0)
       for (SparseMatrix::InnerIterator it(system_, fixed[k]); it; ++it) reduced[it.row()] -= it.value() * value;
   }
+  Eigen::VectorXd free_part = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index v = 0; v < n; ++v)
+    if (!is_fixed_[v]) free_part[v] = reduced[v];
 
   const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
   const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
-  const auto unknown = [&](Eigen::Index j) { return j < freed ? newly_free[j] : newly_fixed[j - freed]; };
-  // One block solve for the right-hand side and the columns of B not kept from an earlier solve.
-  std::vector<Eigen::Index> missing;
+  if (extra == 0) {
+    Eigen::VectorXd x = factor_.solve(free_part);
+    for (size_t k = 0; k < fixed.size(); ++k) x[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
+    return x;
+  }
+
+  // B's columns, for the right-hand sides below.
+  std::vector<CholmodFactor::SparseColumn> columns(static_cast<size_t>(extra));
+  for (Eigen::Index j = 0; j < freed; ++j)
+    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+      if (!is_fixed_[it.row()]) columns[j].emplace_back(it.row(), it.value());
+  for (Eigen::Index j = freed; j < extra; ++j) columns[j].emplace_back(newly_fixed[j - freed], 1.0);
+  if (schur_.newly_fixed != newly_fixed || schur_.newly_free != newly_free) factor_schur(newly_fixed, newly_free, columns);
+
+  Eigen::VectorXd forwarded = factor_.forward(free_part);
+  Eigen::VectorXd small_rhs(extra);
+  const Eigen::VectorXd projected = schur_.forward.transpose() * forwarded;  // Bᵀ·A_FF⁻¹·(b_F − A_FK·x_K)
   for (Eigen::Index j = 0; j < extra; ++j)
-    if (!columns_.count(unknown(j))) missing.push_back(j);
-  Eigen::MatrixXd block = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(missing.size()) + 1);
-  for (Eigen::Index v = 0; v < n; ++v)
-    if (!is_fixed_[v]) block(v, 0) = reduced[v];
-  for (size_t k = 0; k < missing.size(); ++k) {
-    const Eigen::Index j = missing[k];
-    if (j < freed) {
-      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
-        if (!is_fixed_[it.row()]) block(it.row(), static_cast<Eigen::Index>(k) + 1) = it.value();
-    } else {
-      block(newly_fixed[j - freed], static_cast<Eigen::Index>(k) + 1) = 1.0;
-    }
-  }
-  const Eigen::MatrixXd block_solved = factor_.solve(block);
-  Eigen::MatrixXd solved(n, extra + 1);  // [A_FF⁻¹(b_F − A_FK·x_K), A_FF⁻¹·B]
-  solved.col(0) = block_solved.col(0);
-  for (Eigen::Index j = 0, next = 1; j < extra; ++j)
-    solved.col(j + 1) = next <= static_cast<Eigen::Index>(missing.size()) && missing[next - 1] == j
-                            ? block_solved.col(next++)
-                            : columns_.at(unknown(j));
-  if (columns_.size() + missing.size() > column_capacity_) columns_.clear();
-  for (size_t k = 0; k < missing.size() && columns_.size() < column_capacity_; ++k)
-    columns_.emplace(unknown(missing[k]), block_solved.col(static_cast<Eigen::Index>(k) + 1));
-
-  Eigen::VectorXd x = solved.col(0);
-  if (extra > 0) {
-    // Bᵀ·solved, row by row: B's columns are sparse.
-    Eigen::MatrixXd projected(extra, extra + 1);
-    for (Eigen::Index j = 0; j < freed; ++j) {
-      projected.row(j).setZero();
-      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
-        if (!is_fixed_[it.row()]) projected.row(j) += it.value() * solved.row(it.row());
-    }
-    for (Eigen::Index j = freed; j < extra; ++j) projected.row(j) = solved.row(newly_fixed[j - freed]);
-
-    Eigen::MatrixXd schur = -projected.rightCols(extra);
-    Eigen::VectorXd small_rhs(extra);
-    for (Eigen::Index j = 0; j < freed; ++j) {
-      small_rhs[j] = reduced[newly_free[j]];
-      for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
-        for (Eigen::Index i = 0; i < freed; ++i)
-          if (newly_free[i] == it.row()) schur(i, j) += it.value();
-    }
-    for (Eigen::Index j = freed; j < extra; ++j) small_rhs[j] = value_of[newly_fixed[j - freed]];
-    small_rhs -= projected.col(0);
-
-    // The freed unknowns' rows are of the system's scale, the newly fixed ones' of its inverse's:
-    // balanced by the diagonal before the pivoted LU, which is judged by its residual (a rank
-    // test would mistake the spread of scales for a rank deficiency).
-    Eigen::VectorXd balance(extra);
-    for (Eigen::Index j = 0; j < extra; ++j) {
-      const double d = std::abs(schur(j, j));
-      balance[j] = d > 0.0 && std::isfinite(d) ? 1.0 / std::sqrt(d) : 1.0;
-    }
-    const Eigen::MatrixXd balanced = balance.asDiagonal() * schur * balance.asDiagonal();
-    const Eigen::VectorXd balanced_rhs = balance.cwiseProduct(small_rhs);
-    const Eigen::VectorXd z = balanced.fullPivLu().solve(balanced_rhs);
-    const double residual = (balanced * z - balanced_rhs).norm();
-    if (!z.allFinite() || residual > 1e-6 * (balanced_rhs.norm() + balanced.norm() * z.norm()))
-      throw std::runtime_error("the constrained system is not positive definite");
-    const Eigen::VectorXd y = balance.cwiseProduct(z);
-    x -= solved.rightCols(extra) * y;
-    for (Eigen::Index j = 0; j < freed; ++j) x[newly_free[j]] = y[j];
-  }
+    small_rhs[j] = (j < freed ? reduced[newly_free[j]] : value_of[newly_fixed[j - freed]]) - projected[j];
+  const Eigen::VectorXd balanced_rhs = schur_.balance.cwiseProduct(small_rhs);
+  const Eigen::VectorXd z = schur_.lu.solve(balanced_rhs);
+  const double residual = (schur_.balanced * z - balanced_rhs).norm();
+  if (!z.allFinite() || residual > 1e-6 * (balanced_rhs.norm() + schur_.balanced.norm() * z.norm()))
+    throw std::runtime_error("the constrained system is not positive definite");
+  const Eigen::VectorXd y = schur_.balance.cwiseProduct(z);
+  forwarded -= schur_.forward * y;
+  Eigen::VectorXd x = factor_.backward(forwarded);
+  for (Eigen::Index j = 0; j < freed; ++j) x[newly_free[j]] = y[j];
   for (size_t k = 0; k < fixed.size(); ++k) x[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
   return x;
+}
+
+void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free,
+                                     const std::vector<CholmodFactor::SparseColumn>& columns) const {
+  const Eigen::Index n = system_.rows();
+  const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
+  const Eigen::Index extra = static_cast<Eigen::Index>(columns.size());
+  const auto unknown = [&](Eigen::Index j) { return j < freed ? newly_free[j] : newly_fixed[j - freed]; };
+  std::vector<CholmodFactor::SparseColumn> missing;
+  std::vector<Eigen::Index> missing_index;
+  for (Eigen::Index j = 0; j < extra; ++j)
+    if (!forward_.count(unknown(j))) missing.push_back(columns[j]), missing_index.push_back(j);
+  std::vector<CholmodFactor::SparseColumn> solved = factor_.forward(missing);
+  for (size_t k = 0; k < missing.size(); ++k) {
+    if (kept_entries_ + solved[k].size() > entry_capacity_) forward_.clear(), kept_entries_ = 0;
+    kept_entries_ += solved[k].size();
+    forward_[unknown(missing_index[k])] = std::move(solved[k]);
+  }
+  std::vector<Eigen::Triplet<double>> entries;
+  for (Eigen::Index j = 0; j < extra; ++j) {
+    const auto kept = forward_.find(unknown(j));
+    if (kept == forward_.end()) throw std::logic_error("a forward solve was not kept");
+    for (const auto& [row, value] : kept->second) entries.emplace_back(static_cast<int>(row), static_cast<int>(j), value);
+  }
+  schur_.forward = SparseMatrix(n, extra);
+  schur_.forward.setFromTriplets(entries.begin(), entries.end());
+
+  Eigen::MatrixXd schur = -Eigen::MatrixXd(SparseMatrix(schur_.forward.transpose() * schur_.forward));
+  for (Eigen::Index j = 0; j < freed; ++j)
+    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+      for (Eigen::Index i = 0; i < freed; ++i)
+        if (newly_free[i] == it.row()) schur(i, j) += it.value();
+  // The freed unknowns' rows are of the system's scale, the newly fixed ones' of its inverse's:
+  // balanced by the diagonal before the pivoted LU, which is judged by its residual (a rank
+  // test would mistake the spread of scales for a rank deficiency).
+  schur_.balance.resize(extra);
+  for (Eigen::Index j = 0; j < extra; ++j) {
+    const double d = std::abs(schur(j, j));
+    schur_.balance[j] = d > 0.0 && std::isfinite(d) ? 1.0 / std::sqrt(d) : 1.0;
+  }
+  schur_.balanced = schur_.balance.asDiagonal() * schur * schur_.balance.asDiagonal();
+  schur_.lu.compute(schur_.balanced);
+  schur_.newly_fixed = newly_fixed;
+  schur_.newly_free = newly_free;
 }
 
 Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<int>& fixed,

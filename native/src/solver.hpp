@@ -4,6 +4,8 @@
 #include "cholmod_factor.hpp"
 #include "operators.hpp"
 
+#include <Eigen/LU>
+
 #include <unordered_map>
 #include <vector>
 
@@ -13,9 +15,10 @@ namespace rilievo {
 // factored once for one fixed set and solved for any right-hand side, fixed values — and fixed
 // set. The factored matrix keeps A's whole pattern (a fixed unknown's row and column shrink to
 // its diagonal), so the factorizations of every fixed set share one CHOLMOD analysis. A solve
-// with another fixed set goes through a Schur complement on the kept factor: each unknown fixed
-// or freed relative to the factored set costs one more column of a block solve, and the answer
-// is the one a factorization of that set would give, to rounding.
+// with another fixed set goes through a Schur complement on the kept factor: it costs one solve,
+// as a solve with the factored set does, plus a sparse forward solve for each unknown fixed or
+// freed relative to the factored set, and the answer is the one a factorization of that set
+// would give, to rounding.
 class ConstrainedSystem {
  public:
   // `fixed` ascending and unique; `system` and `analysis` (made from `system`) must outlive this.
@@ -27,16 +30,14 @@ class ConstrainedSystem {
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed,
                         const Eigen::VectorXd& fixed_values) const;
 
-  // How many unknowns are fixed in one of the sets and free in the other: the extra columns a
-  // solve with `fixed` costs.
+  // How many unknowns are fixed in one of the sets and free in the other: the side of the
+  // Schur complement a solve with `fixed` needs.
   size_t difference(const std::vector<int>& fixed) const;
-  // How many of those columns a solve with `fixed` must solve for: the others are kept from
-  // earlier solves (up to kept_column_bytes of them), so a second solve with the same
-  // difference (another β, α or right-hand side) costs one column.
+  // How many of those a solve with `fixed` must solve forward: the others are kept from earlier
+  // solves (up to entry_capacity_ entries in all), so a second solve with the same difference
+  // (another β, α or right-hand side) needs none.
   size_t unsolved_columns(const std::vector<int>& fixed) const;
   const std::vector<int>& fixed() const { return fixed_; }
-
-  static constexpr double kept_column_bytes = 256e6;
 
  private:
   std::vector<int> differing(const std::vector<int>& fixed) const;  // fixed in one set, free in the other
@@ -45,9 +46,22 @@ class ConstrainedSystem {
   std::vector<int> fixed_;
   std::vector<bool> is_fixed_;
   CholmodFactor factor_;
-  // A_FF⁻¹·B's column per unknown fixed or freed relative to this system's set (see solve()).
-  mutable std::unordered_map<int, Eigen::VectorXd> columns_;
-  size_t column_capacity_;
+  // The Schur complement of the last difference solved with, ready for the next solve with it.
+  void factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free,
+                    const std::vector<CholmodFactor::SparseColumn>& columns) const;
+
+  // L⁻¹·P·B's column per unknown fixed or freed relative to this system's set (see solve()).
+  mutable std::unordered_map<int, CholmodFactor::SparseColumn> forward_;
+  mutable size_t kept_entries_ = 0;
+  static constexpr size_t entry_capacity_ = 16'000'000;  // 256 MB
+  struct Schur {
+    std::vector<int> newly_fixed, newly_free;  // the difference it is of
+    SparseMatrix forward;                      // Y = L⁻¹·P·B
+    Eigen::VectorXd balance;
+    Eigen::MatrixXd balanced;                  // balance·S·balance
+    Eigen::FullPivLU<Eigen::MatrixXd> lu;
+  };
+  mutable Schur schur_;
 };
 
 // One-off: analyses, factors and solves (tests, benchmark).

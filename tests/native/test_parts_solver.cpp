@@ -344,9 +344,9 @@ TEST(StageSolver, AnotherFixedSetOnTheKeptFactorMatchesItsOwnFactorization) {
 }
 
 TEST(StageSolver, KeptColumnsServeTheNextSolveWithTheSameDifference) {
-  // After one solve with another fixed set, its Schur columns are kept: a second one with new
-  // values and a new right-hand side needs none solved again, and still gives a factorization's
-  // answer; one more fixed unknown needs one more.
+  // After one solve with another fixed set, its unknowns' forward solves are kept: a second one
+  // with new values and a new right-hand side needs none solved again, and still gives a
+  // factorization's answer; one more fixed unknown needs one more.
   const FlatSystem flat = flat_bilaplacian(12, 1);
   const Eigen::Index n = flat.mesh.vertices.rows();
   const CholmodAnalysis analysis(flat.system);
