@@ -2,6 +2,8 @@
 // each what the README's reliability table says Rilievo does with it. A refusal is one line,
 // exit 2 (1 when the computation itself fails) and no file; a repair or a tolerance makes a
 // relief whose report counts what was found.
+#include "cli_run.hpp"
+
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/relief.hpp>
 #include <rilievo/shapes.hpp>
@@ -9,7 +11,6 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -346,15 +347,11 @@ TEST_P(BadInputs, AreHandledAsTheReliabilityTableSays) {
   fs::create_directories(folder);
   const std::string extra = row.make(folder);
   const fs::path out = folder / "out.obj", report = folder / "report.json", log = folder / "log.txt";
-  const std::string command = std::string(RILIEVO_CLI) + " " + (folder / row.file).string() + " " + out.string() +
-                              " --report " + report.string() + " --quiet" + extra + " 2>" + log.string();
-  const int status = std::system(command.c_str());
+  const testing::CliRun run = testing::run_cli(
+      (folder / row.file).string() + " " + out.string() + " --report " + report.string() + " --quiet" + extra, log);
   Outcome outcome;
-  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  {
-    std::ifstream text(log);
-    outcome.message.assign(std::istreambuf_iterator<char>(text), {});
-  }
+  outcome.exit_code = run.exit_code;
+  outcome.message = run.stderr_text;
   if (outcome.exit_code == 0) {
     outcome.report = nlohmann::json::parse(std::ifstream(report));
     EXPECT_TRUE(read_mesh(out.string()).vertices.allFinite());
@@ -386,9 +383,9 @@ TEST(DryRun, PrintsWhatTheRunWouldNeedAndWritesNothing) {
   fs::create_directories(folder);
   write(folder / "sphere.obj", obj_of(shapes::icosphere(3)));
   const std::string out = (folder / "out.obj").string(), printed = (folder / "printed.json").string();
-  ASSERT_EQ(std::system((std::string(RILIEVO_CLI) + " " + (folder / "sphere.obj").string() + " " + out +
-                         " --dry-run > " + printed).c_str()),
-            0);
+  const testing::CliRun run =
+      testing::run_cli((folder / "sphere.obj").string() + " " + out + " --dry-run > " + printed, folder / "log.txt");
+  ASSERT_EQ(run.exit_code, 0) << run.stderr_text;
   const nlohmann::json plan = nlohmann::json::parse(std::ifstream(printed));
   EXPECT_EQ(plan["input"]["vertices"], shapes::icosphere(3).vertices.rows());
   EXPECT_EQ(plan["input"]["hygiene"]["holes"], 0);

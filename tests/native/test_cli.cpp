@@ -1,4 +1,6 @@
 // The rilievo command line: results, reports, progress, and bad input that leaves nothing behind.
+#include "cli_run.hpp"
+
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/shapes.hpp>
 
@@ -9,19 +11,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
 
 namespace rilievo {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string stderr_text;
-};
+using testing::CliRun;
 
 class Cli : public ::testing::Test {
  protected:
@@ -36,19 +33,7 @@ class Cli : public ::testing::Test {
 
   std::string path(const std::string& name) const { return (folder_ / name).string(); }
 
-  CommandResult run(const std::string& arguments) const {
-    const std::string log = path("stderr.txt");
-    const std::string command = std::string(RILIEVO_CLI) + " " + arguments + " 2>" + log;
-    const int status = std::system(command.c_str());
-    CommandResult result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream file(log);
-    std::stringstream text;
-    text << file.rdbuf();
-    result.stderr_text = text.str();
-    fs::remove(log);
-    return result;
-  }
+  CliRun run(const std::string& arguments) const { return testing::run_cli(arguments, path("stderr.txt")); }
 
   // The folder holds exactly these files: no partial output, no temporary left over.
   void expect_files(std::vector<std::string> names) const {
@@ -63,7 +48,7 @@ class Cli : public ::testing::Test {
 
   void expect_refused(const std::string& arguments, const std::string& reason_part) const {
     SCOPED_TRACE(arguments);
-    const CommandResult result = run(arguments);
+    const CliRun result = run(arguments);
     EXPECT_NE(result.exit_code, 0);
     EXPECT_EQ(result.stderr_text.rfind("rilievo: error: ", 0), 0u) << result.stderr_text;
     EXPECT_EQ(std::count(result.stderr_text.begin(), result.stderr_text.end(), '\n'), 1) << result.stderr_text;
@@ -75,7 +60,7 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, WritesReliefAndReportWithProgressPerStage) {
-  const CommandResult result = run(path("skeleton.obj") + " " + path("out.ply") + " --report " + path("report.json"));
+  const CliRun result = run(path("skeleton.obj") + " " + path("out.ply") + " --report " + path("report.json"));
   ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
   for (const char* stage : {"frame", "locate", "back_handles", "attach", "targets", "enhance", "solve", "quality", "total"})
     EXPECT_NE(result.stderr_text.find(std::string("rilievo: ") + stage), std::string::npos) << stage;
@@ -108,7 +93,7 @@ TEST_F(Cli, HandlesFromAReportComeBackAsGiven) {
   attaching.push_back(0);
   nlohmann::json edited = {{"attaching", attaching}, {"back", report["handles"]["back"]}};
   write_text("edited.json", edited.dump());
-  const CommandResult result = run(path("skeleton.obj") + " " + path("second.obj") + " --quiet --handles " +
+  const CliRun result = run(path("skeleton.obj") + " " + path("second.obj") + " --quiet --handles " +
                          path("edited.json") + " --report " + path("second.json"));
   ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
   const nlohmann::json second = nlohmann::json::parse(std::ifstream(path("second.json")));
@@ -192,7 +177,7 @@ TEST_F(Cli, HandleFilesNamingMissingVerticesAreRefused) {
 
 TEST_F(Cli, FailureLeavesAnExistingOutputUntouched) {
   write_text("out.obj", "keep me\n");
-  const CommandResult result = run(path("skeleton.obj") + " " + path("out.obj") + " --alpha 7");
+  const CliRun result = run(path("skeleton.obj") + " " + path("out.obj") + " --alpha 7");
   EXPECT_EQ(result.exit_code, 2);
   std::ifstream file(path("out.obj"));
   std::string line;
@@ -234,7 +219,7 @@ std::pair<int, int> png_size(const std::string& path) {
 }
 
 TEST_F(Cli, PreviewWritesThreePictures) {
-  const CommandResult result = run(path("skeleton.obj") + " " + path("out.obj") + " --preview " + path("look"));
+  const CliRun result = run(path("skeleton.obj") + " " + path("out.obj") + " --preview " + path("look"));
   ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
   for (const char* name : {"look_front.png", "look_side.png", "look_angle.png"}) {
     SCOPED_TRACE(name);

@@ -1,5 +1,6 @@
 // Ready to make: exact depth, size in millimetres, the plate solid (checked with CGAL) and the
 // 16-bit height map (read back with libpng).
+#include "cli_run.hpp"
 #include "relief_checks.hpp"
 
 #include <rilievo/mesh_io.hpp>
@@ -20,7 +21,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 namespace rilievo {
 namespace {
@@ -212,13 +212,12 @@ TEST(Printable, BadCombinationsAreRefused) {
   refused(fine, "sample count");
 }
 
+// The CLI's exit code, its message in *message.
 int run_cli(const std::string& arguments, std::string* message) {
-  const auto log = std::filesystem::temp_directory_path() / "rilievo_printable_cli.txt";
-  const int status = std::system((std::string(RILIEVO_CLI) + " " + arguments + " 2>" + log.string()).c_str());
-  std::ifstream file(log);
-  std::getline(file, *message, '\0');
-  std::filesystem::remove(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const testing::CliRun run =
+      testing::run_cli(arguments, std::filesystem::temp_directory_path() / "rilievo_printable_cli.txt");
+  *message = run.stderr_text;
+  return run.exit_code;
 }
 
 TEST(Printable, CommandLineWritesASolidSTLThatReadsBackClosed) {
