@@ -116,49 +116,39 @@ CholmodFactor& CholmodFactor::operator=(CholmodFactor&&) noexcept = default;
 
 Eigen::Index CholmodFactor::size() const { return impl_->n; }
 
-Eigen::MatrixXd CholmodFactor::solve(const Eigen::MatrixXd& rhs) const {
-  if (rhs.rows() != impl_->n) throw std::invalid_argument("the right-hand side is not the system's size");
-  cholmod_common* common = &impl_->common.common;
-  cholmod_dense* b = cholmod_l_allocate_dense(impl_->n, rhs.cols(), impl_->n, CHOLMOD_REAL, common);
-  if (!b) throw std::runtime_error("CHOLMOD could not allocate the right-hand side (out of memory?)");
-  Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(b->x), impl_->n, rhs.cols()) = rhs;
-  cholmod_dense* x = cholmod_l_solve(CHOLMOD_A, impl_->factor, b, common);
-  cholmod_l_free_dense(&b, common);
-  if (!x) throw std::runtime_error("CHOLMOD's solve failed (out of memory?)");
-  Eigen::MatrixXd result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(x->x), impl_->n, rhs.cols());
-  cholmod_l_free_dense(&x, common);
-  return result;
-}
-
 namespace {
 
-// x = op(b) for CHOLMOD's solve systems (P, L, Lt, Pt), applied in turn.
-Eigen::VectorXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::VectorXd& rhs,
+// CHOLMOD's solve systems (A, or P, L, Lt, Pt) applied to every column in turn.
+Eigen::MatrixXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::MatrixXd& rhs,
                             std::initializer_list<int> steps) {
-  const Eigen::Index n = rhs.size();
-  cholmod_dense* current = cholmod_l_allocate_dense(n, 1, n, CHOLMOD_REAL, common);
+  if (rhs.rows() != static_cast<Eigen::Index>(factor->n))
+    throw std::invalid_argument("the right-hand side is not the system's size");
+  const Eigen::Index n = rhs.rows(), columns = rhs.cols();
+  cholmod_dense* current = cholmod_l_allocate_dense(n, columns, n, CHOLMOD_REAL, common);
   if (!current) throw std::runtime_error("CHOLMOD could not allocate the right-hand side (out of memory?)");
-  Eigen::Map<Eigen::VectorXd>(static_cast<double*>(current->x), n) = rhs;
+  Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(current->x), n, columns) = rhs;
   for (const int step : steps) {
     cholmod_dense* next = cholmod_l_solve(step, factor, current, common);
     cholmod_l_free_dense(&current, common);
     if (!next) throw std::runtime_error("CHOLMOD's solve failed (out of memory?)");
     current = next;
   }
-  Eigen::VectorXd result = Eigen::Map<const Eigen::VectorXd>(static_cast<const double*>(current->x), n);
+  Eigen::MatrixXd result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(current->x), n, columns);
   cholmod_l_free_dense(&current, common);
   return result;
 }
 
 }  // namespace
 
+Eigen::MatrixXd CholmodFactor::solve(const Eigen::MatrixXd& rhs) const {
+  return solve_steps(impl_->factor, &impl_->common.common, rhs, {CHOLMOD_A});
+}
+
 Eigen::VectorXd CholmodFactor::forward(const Eigen::VectorXd& rhs) const {
-  if (rhs.size() != impl_->n) throw std::invalid_argument("the right-hand side is not the system's size");
   return solve_steps(impl_->factor, &impl_->common.common, rhs, {CHOLMOD_P, CHOLMOD_L});
 }
 
 Eigen::VectorXd CholmodFactor::backward(const Eigen::VectorXd& forwarded) const {
-  if (forwarded.size() != impl_->n) throw std::invalid_argument("the right-hand side is not the system's size");
   return solve_steps(impl_->factor, &impl_->common.common, forwarded, {CHOLMOD_Lt, CHOLMOD_Pt});
 }
 
