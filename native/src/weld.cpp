@@ -4,21 +4,37 @@
 
 #include <algorithm>
 #include <array>
-#include <map>
+#include <numeric>
 
 namespace rilievo {
 
 Welding weld_coincident(const Mesh& mesh) {
   const Eigen::Index n = mesh.vertices.rows();
+  // Sorting the vertices by position puts each position's vertices side by side, the lowest
+  // index first (a search tree of positions took most of the time before the solve).
+  const auto before = [&](int a, int b) {
+    for (int c = 0; c < 3; ++c)
+      if (mesh.vertices(a, c) != mesh.vertices(b, c)) return mesh.vertices(a, c) < mesh.vertices(b, c);
+    return a < b;
+  };
+  std::vector<int> order(static_cast<size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), before);
+  std::vector<int> first_at(static_cast<size_t>(n));  // the lowest input vertex at each vertex's position
+  for (size_t k = 0; k < order.size(); ++k) {
+    const bool repeats = k > 0 && mesh.vertices.row(order[k - 1]) == mesh.vertices.row(order[k]);
+    first_at[order[k]] = repeats ? first_at[order[k - 1]] : order[k];
+  }
   Welding weld;
-  weld.representative.resize(n);
-  std::map<std::array<double, 3>, int> index_of;
+  weld.representative.resize(static_cast<size_t>(n));
   for (Eigen::Index v = 0; v < n; ++v) {
-    const std::array<double, 3> key{mesh.vertices(v, 0), mesh.vertices(v, 1), mesh.vertices(v, 2)};
-    const auto [slot, inserted] = index_of.try_emplace(key, static_cast<int>(weld.first.size()));
-    if (inserted) weld.first.push_back(static_cast<int>(v));
-    else ++weld.merged;
-    weld.representative[v] = slot->second;
+    if (first_at[v] == v) {
+      weld.representative[v] = static_cast<int>(weld.first.size());
+      weld.first.push_back(static_cast<int>(v));
+    } else {
+      weld.representative[v] = weld.representative[first_at[v]];
+      ++weld.merged;
+    }
   }
 
   weld.surface.vertices.resize(static_cast<Eigen::Index>(weld.first.size()), 3);

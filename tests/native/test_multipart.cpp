@@ -1,6 +1,7 @@
 // Models of separate parts (paper 3.3): touching parts stay touching, nothing the viewer sees is
 // cut, and without connection handles the parts come apart (Fig. 2(c)).
 #include "relief_checks.hpp"
+#include "weld.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/shapes.hpp>
@@ -65,6 +66,33 @@ TEST(MultiPart, WithoutConnectionHandlesPartsComeApart) {
     EXPECT_GT(apart.quality.connection_stretch, joined.quality.connection_stretch + 0.2);
     EXPECT_EQ(apart.parts.connected, 0);
   }
+}
+
+TEST(MultiPart, WeldingKeepsTheFirstVertexOfEachPosition) {
+  Mesh mesh;
+  mesh.vertices.resize(7, 3);
+  mesh.vertices << 1, 0, 0,  //
+      0, 1, 0,               //
+      1, 0, 0,               // vertex 0 again
+      0, 0, 0,               //
+      0, -0.0, 0,            // vertex 3 again: −0 is 0
+      0, 1, 0,               // vertex 1 again
+      2, 2, 2;
+  mesh.faces.resize(4, 3);
+  mesh.faces << 0, 1, 3,  //
+      2, 5, 6,            // the first face's position 0 and 1 again
+      3, 4, 1,            // collapses
+      0, 2, 1;            // collapses
+  const Welding weld = weld_coincident(mesh);
+  EXPECT_EQ(weld.first, (std::vector<int>{0, 1, 3, 6}));
+  EXPECT_EQ(weld.representative, (std::vector<int>{0, 1, 0, 2, 2, 1, 3}));
+  EXPECT_EQ(weld.merged, 3);
+  ASSERT_EQ(weld.surface.faces.rows(), 2);
+  EXPECT_EQ(Eigen::Vector3i(weld.surface.faces.row(0)), Eigen::Vector3i(0, 1, 2));
+  EXPECT_EQ(Eigen::Vector3i(weld.surface.faces.row(1)), Eigen::Vector3i(0, 1, 3));
+  for (size_t w = 0; w < weld.first.size(); ++w)
+    EXPECT_EQ(Eigen::Vector3d(weld.surface.vertices.row(static_cast<Eigen::Index>(w))),
+              Eigen::Vector3d(mesh.vertices.row(weld.first[w])));
 }
 
 TEST(MultiPart, CoincidentSeamsAreNeighbours) {
