@@ -1,5 +1,7 @@
 #include "operators.hpp"
 
+#include "topology.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -33,23 +35,46 @@ double sign_of(const std::vector<double>& face_sign, Eigen::Index f) {
 }  // namespace
 
 SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces) {
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(static_cast<size_t>(faces.rows()) * 12);
-  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    const Eigen::Vector3d cot = half_cotangents(positions.row(faces(f, 0)), positions.row(faces(f, 1)),
-                                                positions.row(faces(f, 2)));
+  // The pattern is known before any weight: each edge, and the diagonal of each vertex on one.
+  // Filling it in place is several times faster than gathering and summing triplets, and the
+  // faces' cotangents, the arithmetic, are spread over the cores.
+  const Eigen::Index n = positions.rows();
+  const Adjacency adjacency = vertex_adjacency(static_cast<int>(n), faces);
+  SparseMatrix stiffness(n, n);
+  int* column_start = stiffness.outerIndexPtr();
+  std::vector<int> rows, diagonal_slot(static_cast<size_t>(n), -1);
+  rows.reserve(adjacency.neighbors.size() + static_cast<size_t>(n));
+  for (int v = 0; v < n; ++v) {
+    const int* neighbor = adjacency.begin(v);
+    for (; neighbor != adjacency.end(v) && *neighbor < v; ++neighbor) rows.push_back(*neighbor);
+    if (adjacency.degree(v) > 0) diagonal_slot[v] = static_cast<int>(rows.size()), rows.push_back(v);
+    rows.insert(rows.end(), neighbor, adjacency.end(v));
+    column_start[v + 1] = static_cast<int>(rows.size());
+  }
+  stiffness.resizeNonZeros(static_cast<Eigen::Index>(rows.size()));
+  const int* row = stiffness.innerIndexPtr();
+  std::copy(rows.begin(), rows.end(), stiffness.innerIndexPtr());
+  double* value = stiffness.valuePtr();
+  std::fill_n(value, rows.size(), 0.0);
+
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> cot(faces.rows(), 3);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    cot.row(f) = half_cotangents(positions.row(faces(f, 0)), positions.row(faces(f, 1)), positions.row(faces(f, 2)));
+  const auto slot = [&](int i, int j) {
+    return static_cast<int>(std::lower_bound(row + column_start[j], row + column_start[j + 1], i) - row);
+  };
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       // The edge opposite corner k joins the other two corners.
       const int i = faces(f, (k + 1) % 3), j = faces(f, (k + 2) % 3);
-      const double w = cot[k];
-      entries.emplace_back(i, j, -w);
-      entries.emplace_back(j, i, -w);
-      entries.emplace_back(i, i, w);
-      entries.emplace_back(j, j, w);
+      if (i == j) continue;  // its four terms cancel
+      const double w = cot(f, k);
+      value[slot(i, j)] -= w;
+      value[slot(j, i)] -= w;
+      value[diagonal_slot[i]] += w;
+      value[diagonal_slot[j]] += w;
     }
-  }
-  SparseMatrix stiffness(positions.rows(), positions.rows());
-  stiffness.setFromTriplets(entries.begin(), entries.end());
   return stiffness;
 }
 

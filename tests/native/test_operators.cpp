@@ -69,6 +69,22 @@ TEST(StageOperators, StiffnessIsSymmetricWithZeroRowSums) {
   EXPECT_LT((stiffness * ones).cwiseAbs().maxCoeff(), 1e-10);
 }
 
+TEST(StageOperators, StiffnessHoldsAnEntryPerEdgeAndADiagonalPerVertexOnAFace) {
+  Mesh blob = shapes::blob(2);
+  const Eigen::Index unused = blob.vertices.rows();
+  blob.vertices.conservativeResize(unused + 1, 3);
+  blob.vertices.row(unused) << 5.0, 5.0, 5.0;  // on no face
+  const SparseMatrix stiffness = cotangent_stiffness(blob.vertices, blob.faces);
+  const Adjacency adjacency = vertex_adjacency(static_cast<int>(blob.vertices.rows()), blob.faces);
+  EXPECT_EQ(stiffness.nonZeros(), static_cast<Eigen::Index>(adjacency.neighbors.size()) + unused);
+  EXPECT_EQ(stiffness.col(unused).nonZeros(), 0);
+  for (int v = 0; v < unused; ++v) {
+    EXPECT_GT(stiffness.coeff(v, v), 0.0) << "vertex " << v;
+    for (const int* w = adjacency.begin(v); w != adjacency.end(v); ++w)
+      EXPECT_NE(stiffness.coeff(*w, v), 0.0) << "edge " << v << "-" << *w;
+  }
+}
+
 TEST(StageOperators, StiffnessIsPositiveSemiDefinite) {
   const Mesh blob = shapes::blob(2);
   const SparseMatrix stiffness = cotangent_stiffness(blob.vertices, blob.faces);
