@@ -175,12 +175,42 @@ Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<
 }
 
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {
-  // M⁻¹·K by scaling each entry by its row's inverse mass: Eigen's diagonal-times-sparse into a
-  // sparse matrix copies row by row, which took most of the time on large meshes.
-  SparseMatrix scaled = stiffness;
-  for (Eigen::Index c = 0; c < scaled.outerSize(); ++c)
-    for (SparseMatrix::InnerIterator it(scaled, c); it; ++it) it.valueRef() /= mass[it.row()];
-  return SparseMatrix(stiffness * scaled + gradient_weight * stiffness);
+  // K·M⁻¹·K + λ·K = K·(M⁻¹·K + λ·I): one product. M⁻¹·K scales each entry by its row's inverse
+  // mass in place (Eigen's diagonal-times-sparse copies row by row, which took most of the time
+  // on large meshes). λ·I adds into K's diagonal, which every vertex on a face has; a vertex on
+  // none has no entry in K, and none in the product either.
+  SparseMatrix right = stiffness;
+  for (Eigen::Index c = 0; c < right.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(right, c); it; ++it) {
+      it.valueRef() /= mass[it.row()];
+      if (it.row() == c) it.valueRef() += gradient_weight;
+    }
+  // The product by blocks of columns, spread over the cores: a block narrower than the matrix
+  // is tall, and for a tall result Eigen's product inserts its entries sorted instead of sorting
+  // all of them by two transpositions, which alone took half the time.
+  const Eigen::Index n = stiffness.rows();
+  constexpr int block_count = 8;
+  std::vector<SparseMatrix> blocks(static_cast<size_t>(block_count));
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < block_count; ++b) {
+    const Eigen::Index first = n * b / block_count, last = n * (b + 1) / block_count;
+    blocks[b] = stiffness * right.middleCols(first, last - first);
+  }
+  SparseMatrix product(n, n);
+  Eigen::Index entries = 0;
+  for (const SparseMatrix& block : blocks) entries += block.nonZeros();
+  product.resizeNonZeros(entries);
+  Eigen::Index offset = 0, column = 0;
+  product.outerIndexPtr()[0] = 0;
+  for (const SparseMatrix& block : blocks) {
+    std::copy_n(block.valuePtr(), block.nonZeros(), product.valuePtr() + offset);
+    std::copy_n(block.innerIndexPtr(), block.nonZeros(), product.innerIndexPtr() + offset);
+    for (Eigen::Index c = 0; c < block.cols(); ++c)
+      product.outerIndexPtr()[column + c + 1] = static_cast<int>(offset + block.outerIndexPtr()[c + 1]);
+    offset += block.nonZeros();
+    column += block.cols();
+  }
+  return product;
 }
 
 Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,

@@ -265,6 +265,19 @@ TEST(StageSolver, BilaplacianIsSymmetric) {
   EXPECT_LT((flat.system - transposed).norm(), 1e-12 * flat.system.norm());
 }
 
+TEST(StageSolver, BilaplacianIsTheProductItNames) {
+  // Its blocks of columns are assembled apart: their seams must not show.
+  const Mesh blob = shapes::blob(3);
+  const SparseMatrix stiffness = cotangent_stiffness(blob.vertices, blob.faces);
+  const Eigen::VectorXd mass = lumped_mass(blob.vertices, blob.faces);
+  const double weight = 300.0;
+  const SparseMatrix expected =
+      SparseMatrix(stiffness * mass.cwiseInverse().asDiagonal() * stiffness) + weight * stiffness;
+  const SparseMatrix system = bilaplacian(stiffness, mass, weight);
+  EXPECT_EQ(system.nonZeros(), expected.nonZeros());
+  EXPECT_LT((system - expected).norm(), 1e-12 * expected.norm());
+}
+
 TEST(StageSolver, BilaplacianReproducesLinearFunction) {
   // A fourth-order problem needs two boundary rings (value and slope) to pin a linear
   // function down: every free vertex's neighbours are then interior, where K·u = 0.
@@ -377,6 +390,15 @@ TEST(StageSolver, KeptColumnsServeTheNextSolveWithTheSameDifference) {
       break;
     }
   EXPECT_EQ(kept.unsolved_columns(one_more), 1u);
+  // As a guard round does: the Schur complement grows by the new unknown, its other entries kept.
+  const Eigen::VectorXd grown_values = Eigen::VectorXd::LinSpaced(m + 1, -0.2, 0.7);
+  const Eigen::VectorXd grown = kept.solve(rhs_with(1.3), one_more, grown_values);
+  const Eigen::VectorXd grown_fresh = solve_constrained(flat.system, one_more, rhs_with(1.3), grown_values);
+  EXPECT_LT((grown - grown_fresh).cwiseAbs().maxCoeff(), 1e-10 * grown_fresh.cwiseAbs().maxCoeff());
+  // And shrinks again: fewer unknowns than the last difference, all of them known.
+  const Eigen::VectorXd back = kept.solve(rhs_with(0.4), other, values);
+  const Eigen::VectorXd back_fresh = solve_constrained(flat.system, other, rhs_with(0.4), values);
+  EXPECT_LT((back - back_fresh).cwiseAbs().maxCoeff(), 1e-10 * back_fresh.cwiseAbs().maxCoeff());
 }
 
 TEST(StageSolver, FreeingEveryConstraintIsRefused) {
