@@ -152,52 +152,90 @@ Eigen::VectorXd CholmodFactor::backward(const Eigen::VectorXd& forwarded) const 
   return solve_steps(impl_->factor, &impl_->common.common, forwarded, {CHOLMOD_Lt, CHOLMOD_Pt});
 }
 
-std::vector<CholmodFactor::SparseColumn> CholmodFactor::forward(const std::vector<SparseColumn>& columns) const {
-  cholmod_common* common = &impl_->common.common;
-  const Eigen::Index n = impl_->n;
-  size_t widest = 1;
-  for (const SparseColumn& column : columns) widest = std::max(widest, column.size());
-  cholmod_dense* b = cholmod_l_zeros(n, 1, CHOLMOD_REAL, common);
-  cholmod_sparse* b_rows = cholmod_l_allocate_sparse(n, 1, widest, 1, 1, 0, CHOLMOD_PATTERN, common);
-  cholmod_dense *y = nullptr, *work_y = nullptr, *work_e = nullptr;
-  cholmod_sparse* y_rows = nullptr;
-  const auto release = [&] {
-    cholmod_l_free_dense(&b, common);
-    cholmod_l_free_sparse(&b_rows, common);
-    cholmod_l_free_dense(&y, common);
-    cholmod_l_free_dense(&work_y, common);
-    cholmod_l_free_dense(&work_e, common);
-    cholmod_l_free_sparse(&y_rows, common);
-  };
-  if (!b || !b_rows) {
-    release();
-    throw std::runtime_error("CHOLMOD could not allocate a right-hand side (out of memory?)");
+namespace {
+
+// One thread's sparse forward solves: its own common (where CHOLMOD keeps its workspace),
+// right-hand side and results, so that threads share only the factor, which a sparse solve on
+// a simplicial factor reads and does not change.
+class SparseForward {
+ public:
+  SparseForward(cholmod_factor* factor, const std::vector<SuiteSparse_long>& position, size_t widest)
+      : factor_(factor), position_(position) {
+    cholmod_common* common = &common_.common;
+    b_ = cholmod_l_zeros(factor->n, 1, CHOLMOD_REAL, common);
+    b_rows_ = cholmod_l_allocate_sparse(factor->n, 1, widest, 1, 1, 0, CHOLMOD_PATTERN, common);
   }
-  auto* values = static_cast<double*>(b->x);
-  auto* rows = static_cast<SuiteSparse_long*>(b_rows->i);
-  std::vector<SparseColumn> solved;
-  solved.reserve(columns.size());
-  for (const SparseColumn& column : columns) {
+  ~SparseForward() {
+    cholmod_common* common = &common_.common;
+    cholmod_l_free_dense(&b_, common);
+    cholmod_l_free_sparse(&b_rows_, common);
+    cholmod_l_free_dense(&y_, common);
+    cholmod_l_free_dense(&work_y_, common);
+    cholmod_l_free_dense(&work_e_, common);
+    cholmod_l_free_sparse(&y_rows_, common);
+  }
+  SparseForward(const SparseForward&) = delete;
+  SparseForward& operator=(const SparseForward&) = delete;
+
+  // False when CHOLMOD fails (out of memory): called on a worker thread, it does not throw.
+  bool solve(const CholmodFactor::SparseColumn& column, CholmodFactor::SparseColumn* solved) {
+    if (!b_ || !b_rows_) return false;
+    auto* values = static_cast<double*>(b_->x);
+    auto* rows = static_cast<SuiteSparse_long*>(b_rows_->i);
     for (size_t k = 0; k < column.size(); ++k) {
-      rows[k] = impl_->position[column[k].first];
+      rows[k] = position_[column[k].first];
       values[rows[k]] = column[k].second;
     }
-    static_cast<SuiteSparse_long*>(b_rows->p)[1] = static_cast<SuiteSparse_long>(column.size());
-    if (!cholmod_l_solve2(CHOLMOD_L, impl_->factor, b, b_rows, &y, &y_rows, &work_y, &work_e, common)) {
-      release();
-      throw std::runtime_error("CHOLMOD's sparse solve failed (out of memory?)");
-    }
+    static_cast<SuiteSparse_long*>(b_rows_->p)[1] = static_cast<SuiteSparse_long>(column.size());
+    const bool ok =
+        cholmod_l_solve2(CHOLMOD_L, factor_, b_, b_rows_, &y_, &y_rows_, &work_y_, &work_e_, &common_.common);
     for (size_t k = 0; k < column.size(); ++k) values[rows[k]] = 0.0;
-    const auto* reached = static_cast<const SuiteSparse_long*>(y_rows->i);
-    const SuiteSparse_long count = static_cast<const SuiteSparse_long*>(y_rows->p)[1];
-    SparseColumn out;
-    out.reserve(static_cast<size_t>(count));
+    if (!ok) return false;
+    const auto* reached = static_cast<const SuiteSparse_long*>(y_rows_->i);
+    const SuiteSparse_long count = static_cast<const SuiteSparse_long*>(y_rows_->p)[1];
+    solved->clear();
+    solved->reserve(static_cast<size_t>(count));
     for (SuiteSparse_long k = 0; k < count; ++k)
-      out.emplace_back(reached[k], static_cast<const double*>(y->x)[reached[k]]);
-    std::sort(out.begin(), out.end());
-    solved.push_back(std::move(out));
+      solved->emplace_back(reached[k], static_cast<const double*>(y_->x)[reached[k]]);
+    std::sort(solved->begin(), solved->end());
+    return true;
   }
-  release();
+
+ private:
+  cholmod_factor* factor_;
+  const std::vector<SuiteSparse_long>& position_;
+  Common common_;
+  cholmod_dense* b_ = nullptr;
+  cholmod_sparse* b_rows_ = nullptr;
+  cholmod_dense *y_ = nullptr, *work_y_ = nullptr, *work_e_ = nullptr;
+  cholmod_sparse* y_rows_ = nullptr;
+};
+
+}  // namespace
+
+std::vector<CholmodFactor::SparseColumn> CholmodFactor::forward(const std::vector<SparseColumn>& columns) const {
+  if (columns.empty()) return {};
+  // CHOLMOD's sparse solve needs a simplicial factor and converts a supernodal one in place on
+  // first use (the values stay those of L·Lᵀ); converting here, once, leaves the threads below
+  // a factor they only read. The dense solves work on either kind.
+  if (impl_->factor->is_super &&
+      !cholmod_l_change_factor(CHOLMOD_REAL, true, false, false, false, impl_->factor, &impl_->common.common))
+    throw std::runtime_error("CHOLMOD could not convert the factor for sparse solves (out of memory?)");
+  size_t widest = 1;
+  for (const SparseColumn& column : columns) widest = std::max(widest, column.size());
+  std::vector<SparseColumn> solved(columns.size());
+  const long count = static_cast<long>(columns.size());
+  bool failed = false;
+  // Each column is a few milliseconds' work at 100k unknowns and independent of the others:
+  // spread over the cores.
+#pragma omp parallel reduction(|| : failed)
+  {
+    SparseForward worker(impl_->factor, impl_->position, widest);
+#pragma omp for schedule(dynamic, 4)
+    for (long k = 0; k < count; ++k)
+      if (!failed) failed = !worker.solve(columns[k], &solved[k]);
+  }
+  if (failed) throw std::runtime_error("CHOLMOD's sparse solve failed (out of memory?)");
   return solved;
 }
 

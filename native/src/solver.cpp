@@ -90,66 +90,110 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::
   for (Eigen::Index v = 0; v < n; ++v)
     if (!is_fixed_[v]) free_part[v] = reduced[v];
 
+  // f depends on the right-hand side and the values of the unknowns fixed in both sets only,
+  // so the guard rounds of one solve, which fix more unknowns at each round, share it.
+  if (free_part.size() != forwarded_from_.size() || free_part != forwarded_from_) {
+    forwarded_ = factor_.forward(free_part);
+    forwarded_from_ = free_part;
+  }
   const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
   const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
   if (extra == 0) {
-    Eigen::VectorXd x = factor_.solve(free_part);
+    Eigen::VectorXd x = factor_.backward(forwarded_);
     for (size_t k = 0; k < fixed.size(); ++k) x[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
     return x;
   }
 
-  // B's columns, for the right-hand sides below.
-  std::vector<CholmodFactor::SparseColumn> columns(static_cast<size_t>(extra));
-  for (Eigen::Index j = 0; j < freed; ++j)
-    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
-      if (!is_fixed_[it.row()]) columns[j].emplace_back(it.row(), it.value());
-  for (Eigen::Index j = freed; j < extra; ++j) columns[j].emplace_back(newly_fixed[j - freed], 1.0);
-  if (schur_.newly_fixed != newly_fixed || schur_.newly_free != newly_free) factor_schur(newly_fixed, newly_free, columns);
+  if (schur_.newly_fixed != newly_fixed || schur_.newly_free != newly_free) factor_schur(newly_fixed, newly_free);
 
-  Eigen::VectorXd forwarded = factor_.forward(free_part);
+  // Y's columns are sparse: Yᵀ·f and f − Y·y go column by column.
+  Eigen::VectorXd forwarded = forwarded_;
   Eigen::VectorXd small_rhs(extra);
-  const Eigen::VectorXd projected = schur_.forward.transpose() * forwarded;  // Bᵀ·A_FF⁻¹·(b_F − A_FK·x_K)
-  for (Eigen::Index j = 0; j < extra; ++j)
-    small_rhs[j] = (j < freed ? reduced[newly_free[j]] : value_of[newly_fixed[j - freed]]) - projected[j];
+  for (Eigen::Index j = 0; j < extra; ++j) {
+    double projected = 0.0;  // (Bᵀ·A_FF⁻¹·(b_F − A_FK·x_K))_j
+    for (const auto& [row, value] : *schur_.columns[j]) projected += value * forwarded[row];
+    small_rhs[j] = (j < freed ? reduced[newly_free[j]] : value_of[newly_fixed[j - freed]]) - projected;
+  }
   const Eigen::VectorXd balanced_rhs = schur_.balance.cwiseProduct(small_rhs);
   const Eigen::VectorXd z = schur_.lu.solve(balanced_rhs);
   const double residual = (schur_.balanced * z - balanced_rhs).norm();
   if (!z.allFinite() || residual > 1e-6 * (balanced_rhs.norm() + schur_.balanced.norm() * z.norm()))
     throw std::runtime_error("the constrained system is not positive definite");
   const Eigen::VectorXd y = schur_.balance.cwiseProduct(z);
-  forwarded -= schur_.forward * y;
+  for (Eigen::Index j = 0; j < extra; ++j)
+    for (const auto& [row, value] : *schur_.columns[j]) forwarded[row] -= value * y[j];
   Eigen::VectorXd x = factor_.backward(forwarded);
   for (Eigen::Index j = 0; j < freed; ++j) x[newly_free[j]] = y[j];
   for (size_t k = 0; k < fixed.size(); ++k) x[fixed[k]] = fixed_values[static_cast<Eigen::Index>(k)];
   return x;
 }
 
-void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free,
-                                     const std::vector<CholmodFactor::SparseColumn>& columns) const {
+void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free) const {
   const Eigen::Index n = system_.rows();
   const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
-  const Eigen::Index extra = static_cast<Eigen::Index>(columns.size());
-  const auto unknown = [&](Eigen::Index j) { return j < freed ? newly_free[j] : newly_fixed[j - freed]; };
+  const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
+  std::vector<int> unknowns(newly_free);
+  unknowns.insert(unknowns.end(), newly_fixed.begin(), newly_fixed.end());
+
+  // Y's columns: those of unknowns an earlier solve has solved forward are kept; for the others
+  // B's column, a freed unknown's column of A on the factored system's free rows or a newly
+  // fixed one's unit column, is solved forward now.
+  std::vector<std::shared_ptr<const CholmodFactor::SparseColumn>> columns(static_cast<size_t>(extra));
   std::vector<CholmodFactor::SparseColumn> missing;
-  std::vector<Eigen::Index> missing_index;
-  for (Eigen::Index j = 0; j < extra; ++j)
-    if (!forward_.count(unknown(j))) missing.push_back(columns[j]), missing_index.push_back(j);
+  std::vector<Eigen::Index> missing_slot;
+  for (Eigen::Index j = 0; j < extra; ++j) {
+    const int u = unknowns[j];
+    if (const auto kept = forward_.find(u); kept != forward_.end()) {
+      columns[j] = kept->second;
+      continue;
+    }
+    CholmodFactor::SparseColumn column;
+    if (j < freed) {
+      for (SparseMatrix::InnerIterator it(system_, u); it; ++it)
+        if (!is_fixed_[it.row()]) column.emplace_back(it.row(), it.value());
+    } else {
+      column.emplace_back(u, 1.0);
+    }
+    missing.push_back(std::move(column));
+    missing_slot.push_back(j);
+  }
   std::vector<CholmodFactor::SparseColumn> solved = factor_.forward(missing);
-  for (size_t k = 0; k < missing.size(); ++k) {
+  for (size_t k = 0; k < solved.size(); ++k) {
+    const Eigen::Index j = missing_slot[k];
+    // The cache drops what it holds when full; this difference's columns live on in schur_.
     if (kept_entries_ + solved[k].size() > entry_capacity_) forward_.clear(), kept_entries_ = 0;
     kept_entries_ += solved[k].size();
-    forward_[unknown(missing_index[k])] = std::move(solved[k]);
+    columns[j] = std::make_shared<const CholmodFactor::SparseColumn>(std::move(solved[k]));
+    forward_[unknowns[j]] = columns[j];
   }
-  std::vector<Eigen::Triplet<double>> entries;
-  for (Eigen::Index j = 0; j < extra; ++j) {
-    const auto kept = forward_.find(unknown(j));
-    if (kept == forward_.end()) throw std::logic_error("a forward solve was not kept");
-    for (const auto& [row, value] : kept->second) entries.emplace_back(static_cast<int>(row), static_cast<int>(j), value);
-  }
-  schur_.forward = SparseMatrix(n, extra);
-  schur_.forward.setFromTriplets(entries.begin(), entries.end());
 
-  Eigen::MatrixXd schur = -Eigen::MatrixXd(SparseMatrix(schur_.forward.transpose() * schur_.forward));
+  // Yᵀ·Y: the entries between unknowns of the last difference are kept from it (a guard round
+  // adds a few unknowns to the last one's); each new unknown's row is its column, scattered
+  // once, against every column.
+  std::unordered_map<int, Eigen::Index> earlier;
+  for (size_t j = 0; j < schur_.unknowns.size(); ++j) earlier[schur_.unknowns[j]] = static_cast<Eigen::Index>(j);
+  std::vector<Eigen::Index> earlier_index(static_cast<size_t>(extra), -1);
+  for (Eigen::Index j = 0; j < extra; ++j)
+    if (const auto found = earlier.find(unknowns[j]); found != earlier.end()) earlier_index[j] = found->second;
+  Eigen::MatrixXd gram(extra, extra);
+  Eigen::VectorXd scattered = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index j = 0; j < extra; ++j) {
+    if (earlier_index[j] >= 0) {
+      for (Eigen::Index i = 0; i < extra; ++i)
+        if (earlier_index[i] >= 0) gram(i, j) = schur_.gram(earlier_index[i], earlier_index[j]);
+      continue;
+    }
+    for (const auto& [row, value] : *columns[j]) scattered[row] = value;
+    for (Eigen::Index i = 0; i < extra; ++i) {
+      if (i > j && earlier_index[i] < 0) continue;  // a new unknown after j: its own turn comes
+      double dot = 0.0;
+      for (const auto& [row, value] : *columns[i]) dot += value * scattered[row];
+      gram(i, j) = gram(j, i) = dot;
+    }
+    for (const auto& [row, value] : *columns[j]) scattered[row] = 0.0;
+  }
+
+  Eigen::MatrixXd schur = -gram;
   for (Eigen::Index j = 0; j < freed; ++j)
     for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
       for (Eigen::Index i = 0; i < freed; ++i)
@@ -166,6 +210,9 @@ void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const 
   schur_.lu.compute(schur_.balanced);
   schur_.newly_fixed = newly_fixed;
   schur_.newly_free = newly_free;
+  schur_.unknowns = std::move(unknowns);
+  schur_.columns = std::move(columns);
+  schur_.gram = std::move(gram);
 }
 
 Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<int>& fixed,

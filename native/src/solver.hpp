@@ -6,6 +6,7 @@
 
 #include <Eigen/LU>
 
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -47,16 +48,19 @@ class ConstrainedSystem {
   std::vector<bool> is_fixed_;
   CholmodFactor factor_;
   // The Schur complement of the last difference solved with, ready for the next solve with it.
-  void factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free,
-                    const std::vector<CholmodFactor::SparseColumn>& columns) const;
+  void factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free) const;
 
+  // f = L⁻¹·P·(b_F − A_FK·x_K) of the last solve, and what it was solved from.
+  mutable Eigen::VectorXd forwarded_, forwarded_from_;
   // L⁻¹·P·B's column per unknown fixed or freed relative to this system's set (see solve()).
-  mutable std::unordered_map<int, CholmodFactor::SparseColumn> forward_;
+  mutable std::unordered_map<int, std::shared_ptr<const CholmodFactor::SparseColumn>> forward_;
   mutable size_t kept_entries_ = 0;
   static constexpr size_t entry_capacity_ = 16'000'000;  // 256 MB
   struct Schur {
     std::vector<int> newly_fixed, newly_free;  // the difference it is of
-    SparseMatrix forward;                      // Y = L⁻¹·P·B
+    std::vector<int> unknowns;                 // newly_free, then newly_fixed: the order of y
+    std::vector<std::shared_ptr<const CholmodFactor::SparseColumn>> columns;  // Y = L⁻¹·P·B
+    Eigen::MatrixXd gram;                      // Yᵀ·Y
     Eigen::VectorXd balance;
     Eigen::MatrixXd balanced;                  // balance·S·balance
     Eigen::FullPivLU<Eigen::MatrixXd> lu;
