@@ -53,19 +53,33 @@ struct CholmodAnalysis::Impl {
   ~Impl() {
     if (symbolic) cholmod_l_free_factor(&symbolic, &common.common);
   }
+
+  // Orders and analyses `a`, and frees it.
+  void analyse(cholmod_sparse* a) {
+    cholmod_common* c = &common.common;
+    n = static_cast<Eigen::Index>(a->nrow);
+    symbolic = cholmod_l_analyze(a, c);
+    cholmod_l_free_sparse(&a, c);
+    flops = c->fl;
+    nonzeros = c->lnz;
+    if (!symbolic)
+      throw std::runtime_error(c->status == CHOLMOD_OUT_OF_MEMORY ? "CHOLMOD ran out of memory ordering the system"
+                                                                  : "CHOLMOD could not order the system");
+  }
 };
 
 CholmodAnalysis::CholmodAnalysis(const Eigen::SparseMatrix<double>& pattern) : impl_(std::make_unique<Impl>()) {
+  impl_->analyse(lower_triangle(pattern, &impl_->common.common));
+}
+
+CholmodAnalysis::CholmodAnalysis(const LowerPattern& pattern) : impl_(std::make_unique<Impl>()) {
   cholmod_common* common = &impl_->common.common;
-  cholmod_sparse* a = lower_triangle(pattern, common);
-  impl_->n = pattern.rows();
-  impl_->symbolic = cholmod_l_analyze(a, common);
-  cholmod_l_free_sparse(&a, common);
-  impl_->flops = common->fl;
-  impl_->nonzeros = common->lnz;
-  if (!impl_->symbolic)
-    throw std::runtime_error(common->status == CHOLMOD_OUT_OF_MEMORY ? "CHOLMOD ran out of memory ordering the system"
-                                                                     : "CHOLMOD could not order the system");
+  cholmod_sparse* a = cholmod_l_allocate_sparse(pattern.size, pattern.size, pattern.rows.size(), 1, 1, -1,
+                                                CHOLMOD_PATTERN, common);
+  if (!a) throw std::runtime_error("CHOLMOD could not allocate the system's pattern (out of memory?)");
+  std::copy(pattern.column_start.begin(), pattern.column_start.end(), static_cast<SuiteSparse_long*>(a->p));
+  std::copy(pattern.rows.begin(), pattern.rows.end(), static_cast<SuiteSparse_long*>(a->i));
+  impl_->analyse(a);
 }
 
 CholmodAnalysis::~CholmodAnalysis() = default;

@@ -12,10 +12,20 @@
 
 namespace rilievo {
 
+// The lower triangle of a symmetric matrix's pattern by columns: column c's rows (c and below,
+// ascending) are rows[column_start[c] .. column_start[c + 1]).
+struct LowerPattern {
+  Eigen::Index size = 0;
+  std::vector<Eigen::Index> column_start{0};
+  std::vector<Eigen::Index> rows;
+};
+
 class CholmodAnalysis {
  public:
   // Orders and analyses the pattern of a symmetric matrix (its lower triangle is read).
   explicit CholmodAnalysis(const Eigen::SparseMatrix<double>& pattern);
+  // The same from the pattern alone, with no values to copy.
+  explicit CholmodAnalysis(const LowerPattern& pattern);
   ~CholmodAnalysis();
   CholmodAnalysis(CholmodAnalysis&&) noexcept;
   CholmodAnalysis& operator=(CholmodAnalysis&&) noexcept;

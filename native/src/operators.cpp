@@ -35,11 +35,14 @@ double sign_of(const std::vector<double>& face_sign, Eigen::Index f) {
 }  // namespace
 
 SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces) {
+  return cotangent_stiffness(positions, faces, vertex_adjacency(static_cast<int>(positions.rows()), faces));
+}
+
+SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency) {
   // The pattern is known before any weight: each edge, and the diagonal of each vertex on one.
   // Filling it in place is several times faster than gathering and summing triplets, and the
   // faces' cotangents, the arithmetic, are spread over the cores.
   const Eigen::Index n = positions.rows();
-  const Adjacency adjacency = vertex_adjacency(static_cast<int>(n), faces);
   SparseMatrix stiffness(n, n);
   int* column_start = stiffness.outerIndexPtr();
   std::vector<int> rows, diagonal_slot(static_cast<size_t>(n), -1);

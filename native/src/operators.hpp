@@ -8,12 +8,16 @@
 
 namespace rilievo {
 
+struct Adjacency;  // topology.hpp
+
 using SparseMatrix = Eigen::SparseMatrix<double>;
 using FaceCorners = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;  // a value per corner
 
 // Cotangent stiffness K (symmetric, positive semi-definite): (K·u)_i = Σ_j w_ij (u_i − u_j).
 // Cotangents of needle and zero-area triangles are bounded, so K is always finite.
 SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces);
+// The same on the faces' adjacency, when it is at hand.
+SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency);
 
 // Lumped (barycentric) vertex areas, floored at a tiny positive value.
 Eigen::VectorXd lumped_mass(const Vertices& positions, const Faces& faces);

@@ -18,6 +18,10 @@
 #include <rilievo/relief.hpp>
 #include <rilievo/resources.hpp>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <functional>
@@ -65,6 +69,29 @@ HandleSets clean_handles(const HandleSets& given, int vertex_count) {
     if (taken.insert(v).second) clean.connection.push_back(v);
   return clean;
 }
+
+// Runs the calling thread's parallel loops on its own core alone while it lives: the stages
+// that run beside the system's analysis have time to spare, the analysis on the other core has
+// none.
+class OwnCoreOnly {
+ public:
+  OwnCoreOnly() {
+#ifdef _OPENMP
+    threads_ = omp_get_max_threads();
+    omp_set_num_threads(1);
+#endif
+  }
+  ~OwnCoreOnly() {
+#ifdef _OPENMP
+    omp_set_num_threads(threads_);
+#endif
+  }
+  OwnCoreOnly(const OwnCoreOnly&) = delete;
+  OwnCoreOnly& operator=(const OwnCoreOnly&) = delete;
+
+ private:
+  int threads_ = 1;
+};
 
 // The surface every stage works on: coincident vertices welded, slivers left out. Refuses an
 // input with no surface left.
@@ -130,7 +157,8 @@ struct ReliefSolver::State {
   Eigen::VectorXd model_detail;  // the uncompressed model's detail angles: computed once, kept for re-solves
   Vertices compressed_normals, compressed_smoothed;  // n and n° of the compressed mesh, at α = smoothed_alpha
   double smoothed_alpha = 0.0;                       // 0 until the first enhancement: α is never 0
-  std::future<CholmodAnalysis> pending_analysis;  // started once the system exists, on the other core
+  std::future<CholmodAnalysis> pending_analysis;  // started once the mesh is welded, on the other core
+  std::optional<OwnCoreOnly> beside_analysis;     // until it is done
   std::optional<CholmodAnalysis> analysis;        // of the system's pattern: shared by every fixed set
   std::list<ConstrainedSystem> solvers;     // factorizations kept for re-solves, least recently used first
   std::vector<int> fixed;                   // what the last solve held fixed, ascending
@@ -210,14 +238,20 @@ void ReliefSolver::State::prepare() {
   weld = std::move(surface.weld);
   const int n = static_cast<int>(weld.surface.vertices.rows());
   normalized = to_normalized(frame, weld.surface.vertices);
+  adjacency = vertex_adjacency(n, faces());
   if (solves()) {
     // The system depends on the mesh only. Its ordering (on large meshes METIS, single-threaded,
-    // as long as a factorization at 100k vertices) starts first and runs on the other core while
+    // as long as a factorization at 100k vertices) needs its pattern only, which the adjacency
+    // gives: it starts first and runs on the other core while this one assembles the system and
     // the rest of the stages work out the hygiene report, handles, targets and enhancement.
-    stiffness = cotangent_stiffness(normalized, faces());
+    const bool laplacian = params.method == Method::Laplacian;
+    pending_analysis = std::async(std::launch::async, [pattern = ring_pattern(adjacency, laplacian ? 1 : 2)] {
+      return CholmodAnalysis(pattern);
+    });
+    beside_analysis.emplace();
+    stiffness = cotangent_stiffness(normalized, faces(), adjacency);
     mass = lumped_mass(normalized, faces());
-    system = params.method == Method::Laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
-    pending_analysis = std::async(std::launch::async, [this] { return CholmodAnalysis(system); });
+    system = laplacian ? stiffness : bilaplacian(stiffness, mass, params.solve.gradient_weight);
     Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.rows());
     for (Eigen::Index c = 0; c < system.outerSize(); ++c)
       for (SparseMatrix::InnerIterator it(system, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
@@ -225,7 +259,6 @@ void ReliefSolver::State::prepare() {
   }
   relief.input.hygiene = surface.hygiene(mesh);
 
-  adjacency = vertex_adjacency(n, faces());
   parts = label_parts(n, faces());
   const PartLabels own = label_parts(static_cast<int>(mesh.vertices.rows()), mesh.faces);
   input_part_count = own.count;
@@ -410,7 +443,10 @@ Eigen::VectorXd ReliefSolver::State::solve_fixing(const Eigen::VectorXd& rhs, co
   // costs about a twentieth of a solve at 100k vertices; the larger figures keep the choice on
   // the safe side. An update costs one solve, those forward solves and the Schur complement's LU.
   constexpr double solve_rate_penalty = 6.0, forward_share = 0.1;
-  if (!analysis) analysis.emplace(pending_analysis.get());
+  if (!analysis) {
+    analysis.emplace(pending_analysis.get());
+    beside_analysis.reset();
+  }
   auto nearest = solvers.end();
   size_t unsolved = 0, distance = 0;
   for (auto kept = solvers.begin(); kept != solvers.end(); ++kept) {

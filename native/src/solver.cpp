@@ -221,6 +221,47 @@ Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<
   return ConstrainedSystem(system, analysis, fixed).solve(rhs, fixed_values);
 }
 
+LowerPattern ring_pattern(const Adjacency& adjacency, int rings) {
+  const int n = static_cast<int>(adjacency.offsets.size()) - 1;
+  // Blocks of columns gathered side by side on the cores, then joined in order.
+  constexpr int block_count = 8;
+  std::vector<std::vector<Eigen::Index>> block_rows(block_count);
+  std::vector<Eigen::Index> column_size(static_cast<size_t>(n), 0);
+#pragma omp parallel
+  {
+    std::vector<int> seen_by(static_cast<size_t>(n), -1);  // the column that last met each vertex
+#pragma omp for schedule(static)
+    for (int b = 0; b < block_count; ++b) {
+      const int first_column = static_cast<int>(static_cast<long>(n) * b / block_count);
+      const int end_column = static_cast<int>(static_cast<long>(n) * (b + 1) / block_count);
+      std::vector<Eigen::Index>& rows = block_rows[b];
+      rows.reserve(static_cast<size_t>(end_column - first_column) * (rings > 1 ? 10 : 4));  // a mesh's typical half rings
+      for (int v = first_column; v < end_column; ++v) {
+        if (adjacency.degree(v) == 0) continue;
+        const size_t first = rows.size();
+        const auto visit = [&](int w) {
+          if (w >= v && seen_by[w] != v) seen_by[w] = v, rows.push_back(w);
+        };
+        visit(v);
+        for (const int* w = adjacency.begin(v); w != adjacency.end(v); ++w) {
+          visit(*w);
+          if (rings > 1)
+            for (const int* u = adjacency.begin(*w); u != adjacency.end(*w); ++u) visit(*u);
+        }
+        std::sort(rows.begin() + static_cast<long>(first), rows.end());
+        column_size[v] = static_cast<Eigen::Index>(rows.size() - first);
+      }
+    }
+  }
+  LowerPattern pattern;
+  pattern.size = n;
+  pattern.column_start.resize(static_cast<size_t>(n) + 1, 0);
+  for (int v = 0; v < n; ++v) pattern.column_start[v + 1] = pattern.column_start[v] + column_size[v];
+  pattern.rows.reserve(static_cast<size_t>(pattern.column_start[n]));
+  for (const auto& rows : block_rows) pattern.rows.insert(pattern.rows.end(), rows.begin(), rows.end());
+  return pattern;
+}
+
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {
   // K·M⁻¹·K + λ·K = K·(M⁻¹·K + λ·I): one product. M⁻¹·K scales each entry by its row's inverse
   // mass in place (Eigen's diagonal-times-sparse copies row by row, which took most of the time

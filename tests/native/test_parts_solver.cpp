@@ -278,6 +278,32 @@ TEST(StageSolver, BilaplacianIsTheProductItNames) {
   EXPECT_LT((system - expected).norm(), 1e-12 * expected.norm());
 }
 
+TEST(StageSolver, RingPatternsAreTheSystemsPatterns) {
+  // The analysis orders the ring pattern and factors the system: their entries must be the same.
+  Mesh blob = shapes::blob(3);
+  const Eigen::Index unused = blob.vertices.rows();
+  blob.vertices.conservativeResize(unused + 1, 3);
+  blob.vertices.row(unused) << 4.0, 0.0, 0.0;  // on no face: no entry in either
+  const Adjacency adjacency = vertex_adjacency(static_cast<int>(blob.vertices.rows()), blob.faces);
+  const SparseMatrix stiffness = cotangent_stiffness(blob.vertices, blob.faces);
+  const SparseMatrix system = bilaplacian(stiffness, lumped_mass(blob.vertices, blob.faces), 300.0);
+  for (const auto& [rings, matrix] : {std::pair{1, &stiffness}, std::pair{2, &system}}) {
+    const LowerPattern pattern = ring_pattern(adjacency, rings);
+    const SparseMatrix lower = matrix->triangularView<Eigen::Lower>();
+    ASSERT_EQ(pattern.size, lower.cols());
+    EXPECT_TRUE(std::equal(lower.outerIndexPtr(), lower.outerIndexPtr() + lower.cols() + 1,
+                           pattern.column_start.begin(), pattern.column_start.end()))
+        << rings << " rings";
+    EXPECT_TRUE(std::equal(lower.innerIndexPtr(), lower.innerIndexPtr() + lower.nonZeros(), pattern.rows.begin(),
+                           pattern.rows.end()))
+        << rings << " rings";
+    // And CHOLMOD orders it as it orders the matrix.
+    const CholmodAnalysis of_pattern(pattern), of_matrix(*matrix);
+    EXPECT_EQ(of_pattern.factor_nonzeros(), of_matrix.factor_nonzeros()) << rings << " rings";
+    EXPECT_EQ(of_pattern.factor_flops(), of_matrix.factor_flops()) << rings << " rings";
+  }
+}
+
 TEST(StageSolver, BilaplacianReproducesLinearFunction) {
   // A fourth-order problem needs two boundary rings (value and slope) to pin a linear
   // function down: every free vertex's neighbours are then interior, where K·u = 0.
