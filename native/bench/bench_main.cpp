@@ -211,6 +211,8 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", sizes, "vertex counts of the generated blobs");
   app.add_option("--shared", shared, "../shared/meshes: adds igea, horse and armadillo-libigl when present");
   app.add_option("--out", out, "write the Markdown table here too");
+  std::string only;
+  app.add_option("--only", only, "run only the cases whose name contains this (e.g. igea)");
   CLI11_PARSE(app, argc, argv);
 
   struct Case {
@@ -245,6 +247,7 @@ int main(int argc, char** argv) {
               "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<nlohmann::json> measured;
   for (const Case& c : cases) {
+    if (c.name.find(only) == std::string::npos) continue;
     std::cerr << "bench: " << c.name << " ..." << std::endl;
     const nlohmann::json r = in_child([&] { return run_case(c.name, c.make(), c.view); });
     if (!r.contains("error")) measured.push_back(r);
