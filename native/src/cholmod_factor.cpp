@@ -93,7 +93,8 @@ struct CholmodFactor::Impl {
   Common common;
   cholmod_factor* factor = nullptr;
   Eigen::Index n = 0;
-  std::vector<SuiteSparse_long> position;  // of each unknown in the factor's order: P's inverse
+  std::vector<SuiteSparse_long> position;      // of each unknown in the factor's order: P's inverse
+  std::vector<SuiteSparse_long> supernode_of;  // of each position
   ~Impl() {
     if (factor) cholmod_l_free_factor(&factor, &common.common);
   }
@@ -119,6 +120,13 @@ CholmodFactor::CholmodFactor(const CholmodAnalysis& analysis, const Eigen::Spars
   const auto* order = static_cast<const SuiteSparse_long*>(impl_->factor->Perm);
   impl_->position.resize(static_cast<size_t>(impl_->n));
   for (Eigen::Index k = 0; k < impl_->n; ++k) impl_->position[order[k]] = k;
+  if (impl_->factor->is_super) {
+    const auto* first_column = static_cast<const SuiteSparse_long*>(impl_->factor->super);
+    impl_->supernode_of.resize(static_cast<size_t>(impl_->n));
+    for (size_t s = 0; s < impl_->factor->nsuper; ++s)
+      std::fill(impl_->supernode_of.begin() + first_column[s], impl_->supernode_of.begin() + first_column[s + 1],
+                static_cast<SuiteSparse_long>(s));
+  }
 }
 
 CholmodFactor::CholmodFactor(const Eigen::SparseMatrix<double>& matrix)
@@ -168,88 +176,90 @@ Eigen::VectorXd CholmodFactor::backward(const Eigen::VectorXd& forwarded) const 
 
 namespace {
 
-// One thread's sparse forward solves: its own common (where CHOLMOD keeps its workspace),
-// right-hand side and results, so that threads share only the factor, which a sparse solve on
-// a simplicial factor reads and does not change.
-class SparseForward {
+// One thread's sparse forward solves on the supernodal factor. y = L⁻¹·c touches only the
+// supernodes on the paths from c's entries to the root of the supernodal elimination tree (the
+// rows of a column of L are all ancestors of it), each a dense triangular solve and a dense
+// product on CHOLMOD's column-major block. CHOLMOD's own sparse solve (cholmod_solve2 with a
+// Bset) needs a simplicial factor, and converting to one took longer than the solves.
+class SupernodalForward {
  public:
-  SparseForward(cholmod_factor* factor, const std::vector<SuiteSparse_long>& position, size_t widest)
-      : factor_(factor), position_(position) {
-    cholmod_common* common = &common_.common;
-    b_ = cholmod_l_zeros(factor->n, 1, CHOLMOD_REAL, common);
-    b_rows_ = cholmod_l_allocate_sparse(factor->n, 1, widest, 1, 1, 0, CHOLMOD_PATTERN, common);
-  }
-  ~SparseForward() {
-    cholmod_common* common = &common_.common;
-    cholmod_l_free_dense(&b_, common);
-    cholmod_l_free_sparse(&b_rows_, common);
-    cholmod_l_free_dense(&y_, common);
-    cholmod_l_free_dense(&work_y_, common);
-    cholmod_l_free_dense(&work_e_, common);
-    cholmod_l_free_sparse(&y_rows_, common);
-  }
-  SparseForward(const SparseForward&) = delete;
-  SparseForward& operator=(const SparseForward&) = delete;
+  SupernodalForward(const cholmod_factor& factor, const std::vector<SuiteSparse_long>& supernode_of)
+      : factor_(factor),
+        supernode_of_(supernode_of),
+        y_(factor.n, 0.0),
+        on_path_(factor.nsuper, 0),
+        below_(factor.maxesize) {}
 
-  // False when CHOLMOD fails (out of memory): called on a worker thread, it does not throw.
-  bool solve(const CholmodFactor::SparseColumn& column, CholmodFactor::SparseColumn* solved) {
-    if (!b_ || !b_rows_) return false;
-    auto* values = static_cast<double*>(b_->x);
-    auto* rows = static_cast<SuiteSparse_long*>(b_rows_->i);
-    for (size_t k = 0; k < column.size(); ++k) {
-      rows[k] = position_[column[k].first];
-      values[rows[k]] = column[k].second;
+  // `column`'s rows are positions in the factor's order; so are the solution's.
+  CholmodFactor::SparseColumn solve(const CholmodFactor::SparseColumn& column) {
+    const auto* first_column = static_cast<const SuiteSparse_long*>(factor_.super);
+    const auto* pattern_start = static_cast<const SuiteSparse_long*>(factor_.pi);
+    const auto* value_start = static_cast<const SuiteSparse_long*>(factor_.px);
+    const auto* pattern = static_cast<const SuiteSparse_long*>(factor_.s);
+    const auto* values = static_cast<const double*>(factor_.x);
+    path_.clear();
+    for (const auto& [row, value] : column) {
+      y_[row] = value;
+      for (SuiteSparse_long s = supernode_of_[row]; s >= 0 && !on_path_[s];) {
+        on_path_[s] = 1;
+        path_.push_back(s);
+        const SuiteSparse_long columns = first_column[s + 1] - first_column[s];
+        const SuiteSparse_long rows = pattern_start[s + 1] - pattern_start[s];
+        s = rows > columns ? supernode_of_[pattern[pattern_start[s] + columns]] : -1;
+      }
     }
-    static_cast<SuiteSparse_long*>(b_rows_->p)[1] = static_cast<SuiteSparse_long>(column.size());
-    const bool ok =
-        cholmod_l_solve2(CHOLMOD_L, factor_, b_, b_rows_, &y_, &y_rows_, &work_y_, &work_e_, &common_.common);
-    for (size_t k = 0; k < column.size(); ++k) values[rows[k]] = 0.0;
-    if (!ok) return false;
-    const auto* reached = static_cast<const SuiteSparse_long*>(y_rows_->i);
-    const SuiteSparse_long count = static_cast<const SuiteSparse_long*>(y_rows_->p)[1];
-    solved->clear();
-    solved->reserve(static_cast<size_t>(count));
-    for (SuiteSparse_long k = 0; k < count; ++k)
-      solved->emplace_back(reached[k], static_cast<const double*>(y_->x)[reached[k]]);
-    std::sort(solved->begin(), solved->end());
-    return true;
+    std::sort(path_.begin(), path_.end());  // a parent's number is above its children's
+    CholmodFactor::SparseColumn solved;
+    for (const SuiteSparse_long s : path_) {
+      const SuiteSparse_long k = first_column[s], columns = first_column[s + 1] - k;
+      const SuiteSparse_long rows = pattern_start[s + 1] - pattern_start[s], off = rows - columns;
+      const Eigen::Map<const Eigen::MatrixXd> block(values + value_start[s], rows, columns);
+      Eigen::Map<Eigen::VectorXd> part(y_.data() + k, columns);
+      block.topRows(columns).triangularView<Eigen::Lower>().solveInPlace(part);
+      if (off > 0) {
+        Eigen::Map<Eigen::VectorXd> below(below_.data(), off);
+        below.noalias() = block.bottomRows(off) * part;
+        const SuiteSparse_long* below_rows = pattern + pattern_start[s] + columns;
+        for (SuiteSparse_long r = 0; r < off; ++r) y_[below_rows[r]] -= below_[r];
+      }
+      for (SuiteSparse_long c = k; c < k + columns; ++c) {
+        solved.emplace_back(c, y_[c]);
+        y_[c] = 0.0;
+      }
+      on_path_[s] = 0;
+    }
+    return solved;
   }
 
  private:
-  cholmod_factor* factor_;
-  const std::vector<SuiteSparse_long>& position_;
-  Common common_;
-  cholmod_dense* b_ = nullptr;
-  cholmod_sparse* b_rows_ = nullptr;
-  cholmod_dense *y_ = nullptr, *work_y_ = nullptr, *work_e_ = nullptr;
-  cholmod_sparse* y_rows_ = nullptr;
+  const cholmod_factor& factor_;
+  const std::vector<SuiteSparse_long>& supernode_of_;
+  std::vector<double> y_;  // zero outside a solve
+  std::vector<char> on_path_;
+  std::vector<SuiteSparse_long> path_;
+  std::vector<double> below_;
 };
 
 }  // namespace
 
 std::vector<CholmodFactor::SparseColumn> CholmodFactor::forward(const std::vector<SparseColumn>& columns) const {
-  if (columns.empty()) return {};
-  // CHOLMOD's sparse solve needs a simplicial factor and converts a supernodal one in place on
-  // first use (the values stay those of L·Lᵀ); converting here, once, leaves the threads below
-  // a factor they only read. The dense solves work on either kind.
-  if (impl_->factor->is_super &&
-      !cholmod_l_change_factor(CHOLMOD_REAL, true, false, false, false, impl_->factor, &impl_->common.common))
-    throw std::runtime_error("CHOLMOD could not convert the factor for sparse solves (out of memory?)");
-  size_t widest = 1;
-  for (const SparseColumn& column : columns) widest = std::max(widest, column.size());
+  if (!impl_->factor->is_super || !impl_->factor->is_ll)
+    throw std::logic_error("sparse forward solves need CHOLMOD's supernodal L·Lᵀ factor");
+  std::vector<SparseColumn> permuted(columns.size());
+  for (size_t j = 0; j < columns.size(); ++j) {
+    for (const auto& [row, value] : columns[j]) permuted[j].emplace_back(impl_->position[row], value);
+    std::sort(permuted[j].begin(), permuted[j].end());
+  }
   std::vector<SparseColumn> solved(columns.size());
   const long count = static_cast<long>(columns.size());
-  bool failed = false;
-  // Each column is a few milliseconds' work at 100k unknowns and independent of the others:
+  // Each column is a millisecond or two of work at 100k unknowns and independent of the others:
   // spread over the cores.
-#pragma omp parallel reduction(|| : failed)
+#pragma omp parallel if (count > 1)
   {
-    SparseForward worker(impl_->factor, impl_->position, widest);
+    SupernodalForward worker(*impl_->factor, impl_->supernode_of);
 #pragma omp for schedule(dynamic, 4)
-    for (long k = 0; k < count; ++k)
-      if (!failed) failed = !worker.solve(columns[k], &solved[k]);
+    for (long k = 0; k < count; ++k) solved[k] = worker.solve(permuted[k]);
   }
-  if (failed) throw std::runtime_error("CHOLMOD's sparse solve failed (out of memory?)");
   return solved;
 }
 

@@ -65,9 +65,9 @@ class CholmodFactor {
   using SparseColumn = std::vector<std::pair<Eigen::Index, double>>;
   // y = L⁻¹·P·b for each sparse b, where P·A·Pᵀ = L·Lᵀ: each touches only the rows its entries
   // reach in the elimination tree (a few thousand at 100k unknowns, not all of them), and
-  // bᵀ·A⁻¹·c = y_b·y_c is all a Schur complement needs of them. The columns are solved side by
-  // side on the cores. CHOLMOD solves sparse right-hand sides on a simplicial factor only: the
-  // first call converts the factor (the dense solves take either kind).
+  // bᵀ·A⁻¹·c = y_b·y_c is all a Schur complement needs of them. The rows of y are positions in
+  // the factor's order (those of forward()'s result). The columns are solved side by side on
+  // the cores.
   std::vector<SparseColumn> forward(const std::vector<SparseColumn>& columns) const;
   Eigen::Index size() const;
 

@@ -468,6 +468,33 @@ TEST(StageCholmod, SolvesPositiveDefiniteSystem) {
   EXPECT_LT((a * x - b).norm(), 1e-12);
 }
 
+TEST(StageCholmod, SparseForwardSolvesMatchTheDenseOne) {
+  // On a bi-Laplacian large enough for many supernodes: a unit column, a column of A, and one
+  // with entries far apart in the factor's order, each solved alone and among others.
+  const FlatSystem flat = flat_bilaplacian(30, 1);
+  const Eigen::Index n = flat.system.rows();
+  SparseMatrix identity(n, n);
+  identity.setIdentity();
+  const CholmodFactor factor(SparseMatrix(flat.system + identity));  // positive definite
+  std::vector<CholmodFactor::SparseColumn> columns(3);
+  columns[0] = {{n / 2, 1.0}};
+  for (SparseMatrix::InnerIterator it(flat.system, n / 3); it; ++it) columns[1].emplace_back(it.row(), it.value());
+  columns[2] = {{0, 0.5}, {n / 4, -2.0}, {n - 1, 1.5}};
+  const std::vector<CholmodFactor::SparseColumn> together = factor.forward(columns);
+  ASSERT_EQ(together.size(), columns.size());
+  for (size_t j = 0; j < columns.size(); ++j) {
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+    for (const auto& [row, value] : columns[j]) b[row] = value;
+    const Eigen::VectorXd dense = factor.forward(b);
+    Eigen::VectorXd from_sparse = Eigen::VectorXd::Zero(n);
+    for (const auto& [row, value] : together[j]) from_sparse[row] = value;
+    EXPECT_LT((from_sparse - dense).cwiseAbs().maxCoeff(), 1e-12 * dense.cwiseAbs().maxCoeff()) << "column " << j;
+    EXPECT_LT(together[j].size(), static_cast<size_t>(n)) << "column " << j << " reached every row";
+    const std::vector<CholmodFactor::SparseColumn> alone = factor.forward({columns[j]});
+    EXPECT_EQ(alone[0], together[j]) << "column " << j;
+  }
+}
+
 TEST(StageCholmod, IndefiniteMatrixThrows) {
   Eigen::MatrixXd a(2, 2);
   a << 1.0, 2.0,
