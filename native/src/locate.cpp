@@ -18,12 +18,15 @@ double visibility_tolerance(double mean_edge_normalized) {
   return std::max(0.25 * mean_edge_normalized, 1e-5);
 }
 
+std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, int resolution, double tolerance,
+                                       Facing facing) {
+  return visible_vertices(positions, faces, rasterize(positions, faces, make_grid(positions, resolution), facing),
+                          tolerance);
+}
+
 Visibility compute_visibility(const Vertices& positions, const Faces& faces, int resolution, double tolerance) {
-  const RasterGrid grid = make_grid(positions, resolution);
-  Visibility visibility;
-  visibility.from_back = visible_vertices(positions, faces, rasterize(positions, faces, grid, Facing::Back), tolerance);
-  visibility.from_front = visible_vertices(positions, faces, rasterize(positions, faces, grid, Facing::Front), tolerance);
-  return visibility;
+  return {visible_from(positions, faces, resolution, tolerance, Facing::Back),
+          visible_from(positions, faces, resolution, tolerance, Facing::Front)};
 }
 
 Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params) {

@@ -39,12 +39,13 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
   Quality quality;
   const Vertices& reference_normals = reference.normals;
   const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
-  // The two rasterizations of the relief are independent: one runs on the other core.
-  auto relief_visibility_task = std::async(std::launch::async, [&] {
-    return compute_visibility(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance);
+  // The two rasterizations of the relief are independent: one runs on the other core. Only the
+  // viewer's side of its visibility is measured.
+  auto front_visible_task = std::async(std::launch::async, [&] {
+    return visible_from(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance, Facing::Front);
   });
   const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
-  const Visibility relief_visibility = relief_visibility_task.get();
+  const std::vector<std::uint8_t> relief_front_visible = front_visible_task.get();
   const auto& reference_map = reference.normal_map;
   const Eigen::Vector3d lo = in.reference.colwise().minCoeff(), hi = in.reference.colwise().maxCoeff();
   const double cut_depth = -1e-3 * (hi - lo).norm();
@@ -56,7 +57,7 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
     ++visible;
     const double cosine = std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0);
     angle_sum += std::acos(cosine);
-    kept += relief_visibility.from_front[v];
+    kept += relief_front_visible[v];
     cut += in.uncut_depth[v] < cut_depth;
   }
   if (visible > 0) {
