@@ -1,6 +1,6 @@
 // rilievo_bench: the pipeline's time per stage and peak memory on generated and real meshes,
 // against a bare CHOLMOD factor + solve of the same constrained system in the same process,
-// timed just before and just after the pipeline.
+// each the best of a few runs taken in turns.
 // Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
 #include "frame.hpp"
 #include "operators.hpp"
@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -81,26 +82,32 @@ HandleSets edit_handles(const Relief& relief, int* changed) {
   return edited;
 }
 
-nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view) {
+nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view, int repeats) {
   ReliefParams params;
   params.frame.view = view;
-  // The bare factor + solve runs just before and just after the pipeline, on the system the
-  // pipeline solves last (an untimed run finds it), and the ratio is taken against their mean:
-  // the speed of this machine drifts between runs by up to 1.5×.
-  const double bare_before = bare_factor_and_solve(mesh, params, make_relief(mesh, params));
-  ReliefSolver solver(mesh, params);
-  const Relief relief = solver.relief();
-  const double bare_after = bare_factor_and_solve(mesh, params, relief);
+  // The pipeline and the bare factor + solve of the system it solved last take turns, and each
+  // is credited with its best time: the speed of this machine drifts within a run and between
+  // runs by up to 1.5×, and the least time is what the code costs when nothing else gets in
+  // its way.
+  std::vector<double> bare_times;
+  std::optional<ReliefSolver> solver;  // one at a time: the peak memory is a run's own
+  Relief relief;
+  for (int run = 0; run < repeats; ++run) {
+    solver.reset();
+    solver.emplace(mesh, params);
+    if (run == 0 || solver->relief().total_seconds < relief.total_seconds) relief = solver->relief();
+    bare_times.push_back(bare_factor_and_solve(mesh, params, solver->relief()));
+  }
   nlohmann::json result = {{"mesh", name},
                            {"vertices", mesh.vertices.rows()},
                            {"parts", relief.input.parts},
                            {"total", relief.total_seconds},
                            {"guard_rounds", relief.guard_rounds},
                            {"guards", relief.guards.size()},
-                           {"factorizations", solver.factorizations()}};
+                           {"factorizations", solver->factorizations()}};
   for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
-  result["bare"] = 0.5 * (bare_before + bare_after);
-  result["bare_spread"] = {bare_before, bare_after};
+  result["bare"] = *std::min_element(bare_times.begin(), bare_times.end());
+  result["bare_times"] = bare_times;
   // Re-solves on the kept factorizations: another β, another α, edited handles.
   const double solve_seconds = result["stages"]["solve"].get<double>();
   const auto solve_stage = [](const Relief& r) {
@@ -109,21 +116,21 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
     return 0.0;
   };
   // β and α as Live moves them: the relief first, its quality figures when the slider rests.
-  result["beta_resolve"] = solver.resolve_beta(2.0, Measure::ReliefOnly).total_seconds;
-  for (const StageTime& stage : solver.relief().seconds) result["beta_stages"][stage.stage] = stage.seconds;
-  result["beta_quality"] = solver.measure_quality().total_seconds - result["beta_resolve"].get<double>();
-  result["alpha_resolve"] = solver.resolve_alpha(0.3, std::nullopt, Measure::ReliefOnly).total_seconds;
+  result["beta_resolve"] = solver->resolve_beta(2.0, Measure::ReliefOnly).total_seconds;
+  for (const StageTime& stage : solver->relief().seconds) result["beta_stages"][stage.stage] = stage.seconds;
+  result["beta_quality"] = solver->measure_quality().total_seconds - result["beta_resolve"].get<double>();
+  result["alpha_resolve"] = solver->resolve_alpha(0.3, std::nullopt, Measure::ReliefOnly).total_seconds;
   result["first_solve"] = solve_seconds;
   int changed = 0;
-  const HandleSets edited = edit_handles(solver.resolve_alpha(params.locate.alpha, std::nullopt), &changed);
-  const int factored = solver.factorizations();
-  const Relief& updated = solver.resolve_handles(edited);
+  const HandleSets edited = edit_handles(solver->resolve_alpha(params.locate.alpha, std::nullopt), &changed);
+  const int factored = solver->factorizations();
+  const Relief& updated = solver->resolve_handles(edited);
   result["handles_changed"] = changed;
   result["handles_resolve"] = updated.total_seconds;
   result["handles_resolve_solve"] = solve_stage(updated);
   for (const StageTime& stage : updated.seconds) result["handles_stages"][stage.stage] = stage.seconds;
   result["handles_guard_rounds"] = updated.guard_rounds;
-  result["handles_factorizations"] = solver.factorizations() - factored;
+  result["handles_factorizations"] = solver->factorizations() - factored;
   struct rusage usage {};
   getrusage(RUSAGE_SELF, &usage);
   result["peak_mb"] = usage.ru_maxrss / 1024.0;  // kilobytes on Linux
@@ -213,6 +220,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "write the Markdown table here too");
   std::string only;
   app.add_option("--only", only, "run only the cases whose name contains this (e.g. igea)");
+  int repeats = 3;
+  app.add_option("--repeat", repeats, "runs of the pipeline (and of the bare factor + solve) per case; the best counts")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
 
   struct Case {
@@ -249,7 +259,7 @@ int main(int argc, char** argv) {
   for (const Case& c : cases) {
     if (c.name.find(only) == std::string::npos) continue;
     std::cerr << "bench: " << c.name << " ..." << std::endl;
-    const nlohmann::json r = in_child([&] { return run_case(c.name, c.make(), c.view); });
+    const nlohmann::json r = in_child([&] { return run_case(c.name, c.make(), c.view, repeats); });
     if (!r.contains("error")) measured.push_back(r);
     if (r.contains("error")) {
       table << "| " << c.name << " | failed: " << r["error"].get<std::string>() << " |\n";
