@@ -1,6 +1,7 @@
 #include "cholmod_factor.hpp"
 
 #include <cholmod.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <initializer_list>
@@ -140,11 +141,42 @@ Eigen::Index CholmodFactor::size() const { return impl_->n; }
 
 namespace {
 
+// Runs OpenBLAS on the calling thread alone while it lives (when asked to, and where OpenBLAS is
+// the BLAS). A solve
+// with one right-hand side hands OpenBLAS the large dense blocks of the factor one at a time;
+// they are bound by memory and gain nothing from its threads, which then spin for a tenth of a
+// second, taking the core the next parallel loop wants (the enhancement of a Live re-solve took
+// up to three times as long). Factorizations keep all its threads.
+class SingleThreadedBlas {
+ public:
+  explicit SingleThreadedBlas(bool wanted) {
+    if (wanted && set_threads_ && get_threads_) {
+      threads_ = get_threads_();
+      set_threads_(1);
+    }
+  }
+  ~SingleThreadedBlas() {
+    if (threads_ > 0) set_threads_(threads_);
+  }
+  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
+  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
+
+ private:
+  using SetThreads = void (*)(int);
+  using GetThreads = int (*)();
+  static inline const SetThreads set_threads_ =
+      reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  static inline const GetThreads get_threads_ =
+      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  int threads_ = 0;
+};
+
 // CHOLMOD's solve systems (A, or P, L, Lt, Pt) applied to every column in turn.
 Eigen::MatrixXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::MatrixXd& rhs,
                             std::initializer_list<int> steps) {
   if (rhs.rows() != static_cast<Eigen::Index>(factor->n))
     throw std::invalid_argument("the right-hand side is not the system's size");
+  const SingleThreadedBlas one_thread(rhs.cols() == 1);
   const Eigen::Index n = rhs.rows(), columns = rhs.cols();
   cholmod_dense* current = cholmod_l_allocate_dense(n, columns, n, CHOLMOD_REAL, common);
   if (!current) throw std::runtime_error("CHOLMOD could not allocate the right-hand side (out of memory?)");
