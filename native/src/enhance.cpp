@@ -7,12 +7,22 @@
 
 namespace rilievo {
 
+namespace {
+
+// Below this many vertices or faces the loops run on one core: they take a few milliseconds
+// there, less than waking a second thread can cost when the other core is busy.
+constexpr Eigen::Index parallel_from = 50'000;
+
+}  // namespace
+
 Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, int iterations) {
   const Eigen::Index n = normals.rows();
   Vertices smoothed = normals;
   Vertices next(n, 3);
+  // One team for every pass: each pass waits for the last at the loop's end.
+#pragma omp parallel if (n >= parallel_from)
   for (int pass = 0; pass < iterations; ++pass) {
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
     for (Eigen::Index v = 0; v < n; ++v) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
@@ -23,6 +33,7 @@ Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, i
       const double length = blended.norm();
       next.row(v) = length > 1e-300 ? Eigen::Vector3d(blended / length) : Eigen::Vector3d(smoothed.row(v));
     }
+#pragma omp single
     smoothed.swap(next);
   }
   return smoothed;
@@ -31,7 +42,7 @@ Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, i
 Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations) {
   const Vertices smoothed = smoothed_normals(normals, adjacency, iterations);
   Eigen::VectorXd angles(normals.rows());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (normals.rows() >= parallel_from)
   for (Eigen::Index v = 0; v < normals.rows(); ++v)
     angles[v] = std::atan2(Eigen::Vector3d(smoothed.row(v)).cross(Eigen::Vector3d(normals.row(v))).norm(),
                            smoothed.row(v).dot(normals.row(v)));
@@ -41,7 +52,7 @@ Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacenc
 Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, double beta,
                           const Eigen::VectorXd& limit) {
   Vertices enhanced = normals;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (normals.rows() >= parallel_from)
   for (Eigen::Index v = 0; v < normals.rows(); ++v) {
     if (normals(v, 2) <= 0.0) continue;  // only normals that face the viewer carry visible detail
     const Eigen::Vector3d base = smoothed.row(v), detail = normals.row(v);
@@ -60,7 +71,7 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
                                  const Vertices& enhanced, const std::vector<double>& face_sign) {
   const Vertices current = face_normals(compressed, faces, face_sign);
   FaceCorners depths(faces.rows(), 3);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (faces.rows() >= parallel_from)
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     const Eigen::Vector3d corners[3] = {compressed.row(faces(f, 0)), compressed.row(faces(f, 1)),
                                         compressed.row(faces(f, 2))};
