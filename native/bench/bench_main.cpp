@@ -116,10 +116,13 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
     return 0.0;
   };
   // β and α as Live moves them: the relief first, its quality figures when the slider rests.
-  result["beta_resolve"] = solver->resolve_beta(2.0, Measure::ReliefOnly).total_seconds;
+  // β 1.5, not the run's automatic 2 at α 0.4: the same β would leave the right-hand side as it
+  // was, and its forward solve kept.
+  result["beta_resolve"] = solver->resolve_beta(1.5, Measure::ReliefOnly).total_seconds;
   for (const StageTime& stage : solver->relief().seconds) result["beta_stages"][stage.stage] = stage.seconds;
   result["beta_quality"] = solver->measure_quality().total_seconds - result["beta_resolve"].get<double>();
   result["alpha_resolve"] = solver->resolve_alpha(0.3, std::nullopt, Measure::ReliefOnly).total_seconds;
+  for (const StageTime& stage : solver->relief().seconds) result["alpha_stages"][stage.stage] = stage.seconds;
   result["first_solve"] = solve_seconds;
   int changed = 0;
   const HandleSets edited = edit_handles(solver->resolve_alpha(params.locate.alpha, std::nullopt), &changed);
