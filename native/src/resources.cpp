@@ -24,12 +24,14 @@ std::string gigabytes(double bytes) {
 }  // namespace
 
 RunEstimate estimate_run(long long vertices) {
-  // The benchmark (README, Speed): 0.78 GB at 100k vertices, 4.0 GB at 500k, 8.2 GB at 1M, and
-  // 3.9 s, 30 s, 60 s. Per vertex 8.6 kB and a fixed 60 MB bound the peaks from above.
+  // The benchmark (README, Speed): peaks of 0.64 GB at 100k vertices, 3.1 GB at 500k, 6.4 GB at
+  // 1M, and 0.82 GB on igea (134k); 1.8 s, 11 s and 30 s, in a slow hour up to 1.5 times that.
+  // Per vertex 7 kB and a fixed 60 MB bound the peaks from above, and the time is estimated
+  // for a slow hour.
   RunEstimate estimate;
   estimate.vertices = vertices;
-  estimate.peak_bytes = 60e6 + 8.6e3 * static_cast<double>(vertices);
-  estimate.seconds = 4.0 * std::pow(static_cast<double>(vertices) / 1e5, 1.2);
+  estimate.peak_bytes = 60e6 + 7.0e3 * static_cast<double>(vertices);
+  estimate.seconds = 3.0 * std::pow(static_cast<double>(vertices) / 1e5, 1.2);
   return estimate;
 }
 
