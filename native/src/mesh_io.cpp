@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <filesystem>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <random>
 #include <set>
@@ -52,9 +54,24 @@ void silence_openmesh() {
   omerr().disable();
 }
 
+// What a PLY header declares: its elements in order, each with its properties' types.
+struct PlyLayout {
+  struct Property {
+    std::string type;
+    std::string count_type;  // of a list's length; empty for a single value
+  };
+  struct Element {
+    long long count = 0;
+    std::vector<Property> properties;
+  };
+  bool ascii = false;
+  std::vector<Element> elements;
+  std::streamoff body = 0;  // where the data starts
+};
+
 // OpenMesh 9.0's PLY reader loops forever on a header that never ends (found by the fuzzer):
 // the header is checked here first, line by line, as the PLY format defines it.
-void refuse_malformed_ply_header(const std::string& path) {
+PlyLayout refuse_malformed_ply_header(const std::string& path) {
   std::ifstream file(path, std::ios::binary);
   std::string line;
   const auto malformed = [&](const std::string& why) {
@@ -63,6 +80,7 @@ void refuse_malformed_ply_header(const std::string& path) {
   std::size_t read = 0;
   std::string element;
   std::set<std::string> vertex_xyz;
+  PlyLayout layout;
   for (long number = 1; std::getline(file, line); ++number) {
     read += line.size() + 1;
     if (read > 1 << 20) throw malformed("no end_header in its first megabyte");
@@ -78,7 +96,8 @@ void refuse_malformed_ply_header(const std::string& path) {
     }
     if (keyword == "end_header") {
       if (!vertex_xyz.empty() && vertex_xyz.size() < 3) throw malformed("its vertices lack x, y or z");
-      return;
+      layout.body = static_cast<std::streamoff>(read);
+      return layout;
     }
     // OpenMesh dereferences the current element for each property: there must be one.
     if (keyword == "property" && element.empty()) throw malformed("a property before any element");
@@ -102,8 +121,68 @@ void refuse_malformed_ply_header(const std::string& path) {
         (keyword == "property" && ((rest.size() == 2 && types.count(rest[0])) ||
                                    (rest.size() == 4 && rest[0] == "list" && types.count(rest[1]) && types.count(rest[2]))));
     if (!known) throw malformed("header line " + std::to_string(number) + " is not one PLY defines");
+    if (keyword == "format") layout.ascii = rest[0] == "ascii";
+    if (keyword == "element") layout.elements.push_back({std::atoll(rest[1].c_str()), {}});
+    if (keyword == "property" && rest.size() == 2) layout.elements.back().properties.push_back({rest[0], ""});
+    if (keyword == "property" && rest.size() == 4) layout.elements.back().properties.push_back({rest[2], rest[1]});
   }
   throw malformed("its header has no end_header");
+}
+
+// OpenMesh 9.0's ASCII PLY reader reads on with its stream failed after a number the stream
+// cannot take (out of its type's range, or no number at all) and fills gigabytes (found by the
+// fuzzer): every value of the data is checked against its property's type first, and a list's
+// length against what a mesh needs (1000 at most).
+void refuse_malformed_ascii_ply_data(const std::string& path, const PlyLayout& layout) {
+  std::ifstream file(path, std::ios::binary);
+  file.seekg(layout.body);
+  const auto malformed = [&](const std::string& why) {
+    return InputError("'" + path + "' is not a valid PLY file: " + why);
+  };
+  std::string word;
+  const auto integer = [&](const std::string& type, long long least, long long most) {
+    char* end = nullptr;
+    errno = 0;
+    const long long value = std::strtoll(word.c_str(), &end, 10);
+    if (end == word.c_str() || *end != '\0' || errno == ERANGE || value < least || value > most)
+      throw malformed("'" + word.substr(0, 24) + "' is not a " + type);
+    return value;
+  };
+  const auto value_of = [&](const std::string& type) -> long long {
+    if (type == "char" || type == "int8") return integer(type, INT8_MIN, INT8_MAX);
+    if (type == "uchar" || type == "uint8") return integer(type, 0, UINT8_MAX);
+    if (type == "short" || type == "int16") return integer(type, INT16_MIN, INT16_MAX);
+    if (type == "ushort" || type == "uint16") return integer(type, 0, UINT16_MAX);
+    if (type == "int" || type == "int32") return integer(type, INT32_MIN, INT32_MAX);
+    if (type == "uint" || type == "uint32") return integer(type, 0, UINT32_MAX);
+    char* end = nullptr;
+    const double value = std::strtod(word.c_str(), &end);
+    const double most = type == "double" || type == "float64" ? std::numeric_limits<double>::max()
+                                                               : std::numeric_limits<float>::max();
+    if (end == word.c_str() || *end != '\0' || !(std::abs(value) <= most))
+      throw malformed("'" + word.substr(0, 24) + "' is not a " + type);
+    return 0;
+  };
+  const auto next = [&](size_t element) {
+    if (!(file >> word)) throw malformed("its data ends inside element " + std::to_string(element + 1));
+  };
+  constexpr long long longest_list = 1000;
+  for (size_t e = 0; e < layout.elements.size(); ++e)
+    for (long long item = 0; item < layout.elements[e].count; ++item)
+      for (const PlyLayout::Property& property : layout.elements[e].properties) {
+        next(e);
+        if (property.count_type.empty()) {
+          value_of(property.type);
+          continue;
+        }
+        const long long length = value_of(property.count_type);
+        if (length < 0 || length > longest_list)
+          throw malformed("a list of " + std::to_string(length) + " values (1000 at most)");
+        for (long long k = 0; k < length; ++k) {
+          next(e);
+          value_of(property.type);
+        }
+      }
 }
 
 // OpenMesh 9.0's OBJ reader aborts on an assertion when a face names no vertex it can use
@@ -269,9 +348,11 @@ Mesh read_mesh(const std::string& path) {
     if (!probe) throw InputError("cannot open '" + path + "': permission denied or unreadable");
   }
 
-  if (extension_of(path) == ".ply") refuse_malformed_ply_header(path);
+  const std::optional<PlyLayout> ply =
+      extension_of(path) == ".ply" ? std::optional<PlyLayout>(refuse_malformed_ply_header(path)) : std::nullopt;
   if (extension_of(path) == ".off") refuse_malformed_off(path);
   refuse_non_finite_text(path, extension_of(path));
+  if (ply && ply->ascii) refuse_malformed_ascii_ply_data(path, *ply);
 
   ArrayImporter importer;
   OpenMesh::IO::Options options;

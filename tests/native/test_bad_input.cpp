@@ -308,6 +308,20 @@ std::vector<BadInput> cases() {
                     return std::string();
                   },
                   refused("not a valid PLY file")});
+  rows.push_back({"AsciiPlyListLengthOutOfRange", "long.ply", [=](const fs::path& d) {
+                    write(d / "long.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                          "end_header\n0 0 0\n1 0 0\n0 1 0\n22222222222222222222 0 1 2\n");
+                    return std::string();
+                  },
+                  refused("is not a uchar")});
+  rows.push_back({"AsciiPlyEndsInsideItsFaces", "short.ply", [=](const fs::path& d) {
+                    write(d / "short.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                           "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
+                                           "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0\n");
+                    return std::string();
+                  },
+                  refused("data ends inside element 2")});
   rows.push_back({"ObjFaceCornerWithoutAVertex", "corner.obj", [=](const fs::path& d) {
                     write(d / "corner.obj", "v 1 1 0\nv 0 2 0\nv 0 5 0\nf 1 2 3\n f /-1 -2 -3\n");
                     return std::string();
