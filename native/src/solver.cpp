@@ -104,7 +104,9 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::
     return x;
   }
 
-  if (schur_.newly_fixed != newly_fixed || schur_.newly_free != newly_free) factor_schur(newly_fixed, newly_free);
+  std::vector<int> unknowns(newly_free);
+  unknowns.insert(unknowns.end(), newly_fixed.begin(), newly_fixed.end());
+  if (schur_.unknowns != unknowns) factor_schur(std::move(unknowns), freed);
 
   // Y's columns are sparse: Yᵀ·f and f − Y·y go column by column.
   Eigen::VectorXd forwarded = forwarded_;
@@ -128,12 +130,9 @@ Eigen::VectorXd ConstrainedSystem::solve(const Eigen::VectorXd& rhs, const std::
   return x;
 }
 
-void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free) const {
+void ConstrainedSystem::factor_schur(std::vector<int> unknowns, Eigen::Index freed) const {
   const Eigen::Index n = system_.rows();
-  const Eigen::Index freed = static_cast<Eigen::Index>(newly_free.size());
-  const Eigen::Index extra = freed + static_cast<Eigen::Index>(newly_fixed.size());
-  std::vector<int> unknowns(newly_free);
-  unknowns.insert(unknowns.end(), newly_fixed.begin(), newly_fixed.end());
+  const Eigen::Index extra = static_cast<Eigen::Index>(unknowns.size());
 
   // Y's columns: those of unknowns an earlier solve has solved forward are kept; for the others
   // B's column, a freed unknown's column of A on the factored system's free rows or a newly
@@ -195,9 +194,9 @@ void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const 
 
   Eigen::MatrixXd schur = -gram;
   for (Eigen::Index j = 0; j < freed; ++j)
-    for (SparseMatrix::InnerIterator it(system_, newly_free[j]); it; ++it)
+    for (SparseMatrix::InnerIterator it(system_, unknowns[j]); it; ++it)
       for (Eigen::Index i = 0; i < freed; ++i)
-        if (newly_free[i] == it.row()) schur(i, j) += it.value();
+        if (unknowns[i] == it.row()) schur(i, j) += it.value();
   // The freed unknowns' rows are of the system's scale, the newly fixed ones' of its inverse's:
   // balanced by the diagonal before the pivoted LU, which is judged by its residual (a rank
   // test would mistake the spread of scales for a rank deficiency).
@@ -208,8 +207,6 @@ void ConstrainedSystem::factor_schur(const std::vector<int>& newly_fixed, const 
   }
   schur_.balanced = schur_.balance.asDiagonal() * schur * schur_.balance.asDiagonal();
   schur_.lu.compute(schur_.balanced);
-  schur_.newly_fixed = newly_fixed;
-  schur_.newly_free = newly_free;
   schur_.unknowns = std::move(unknowns);
   schur_.columns = std::move(columns);
   schur_.gram = std::move(gram);

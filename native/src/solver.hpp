@@ -49,7 +49,8 @@ class ConstrainedSystem {
   std::vector<bool> is_fixed_;
   CholmodFactor factor_;
   // The Schur complement of the last difference solved with, ready for the next solve with it.
-  void factor_schur(const std::vector<int>& newly_fixed, const std::vector<int>& newly_free) const;
+  // `unknowns`: the freed ones (the first `freed`), then the newly fixed ones.
+  void factor_schur(std::vector<int> unknowns, Eigen::Index freed) const;
 
   // f = L⁻¹·P·(b_F − A_FK·x_K) of the last solve, and what it was solved from.
   mutable Eigen::VectorXd forwarded_, forwarded_from_;
@@ -58,8 +59,9 @@ class ConstrainedSystem {
   mutable size_t kept_entries_ = 0;
   static constexpr size_t entry_capacity_ = 16'000'000;  // 256 MB
   struct Schur {
-    std::vector<int> newly_fixed, newly_free;  // the difference it is of
-    std::vector<int> unknowns;                 // newly_free, then newly_fixed: the order of y
+    // The difference it is of, in the order of y: the freed unknowns, then the newly fixed ones
+    // (a freed one is fixed in the factored set, a newly fixed one is not: the list says which).
+    std::vector<int> unknowns;
     std::vector<std::shared_ptr<const CholmodFactor::SparseColumn>> columns;  // Y = L⁻¹·P·B
     Eigen::MatrixXd gram;                      // Yᵀ·Y
     Eigen::VectorXd balance;
