@@ -18,15 +18,15 @@ double visibility_tolerance(double mean_edge_normalized) {
   return std::max(0.25 * mean_edge_normalized, 1e-5);
 }
 
-std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, int resolution, double tolerance,
-                                       Facing facing) {
-  return visible_vertices(positions, faces, rasterize(positions, faces, make_grid(positions, resolution), facing),
-                          tolerance);
+std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, const RasterGrid& grid,
+                                       double tolerance, Facing facing) {
+  return visible_vertices(positions, faces, rasterize(positions, faces, grid, facing), tolerance);
 }
 
 Visibility compute_visibility(const Vertices& positions, const Faces& faces, int resolution, double tolerance) {
-  return {visible_from(positions, faces, resolution, tolerance, Facing::Back),
-          visible_from(positions, faces, resolution, tolerance, Facing::Front)};
+  const RasterGrid grid = make_grid(positions, resolution);
+  return {visible_from(positions, faces, grid, tolerance, Facing::Back),
+          visible_from(positions, faces, grid, tolerance, Facing::Front)};
 }
 
 Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params) {

@@ -32,9 +32,9 @@ int visibility_resolution(double mean_edge_normalized);
 double visibility_tolerance(double mean_edge_normalized);
 
 Visibility compute_visibility(const Vertices& positions, const Faces& faces, int resolution, double tolerance);
-// One side of it: the vertices seen looking along −z (Facing::Front) or +z (Facing::Back).
-std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, int resolution, double tolerance,
-                                       Facing facing);
+// One side of it on `grid`: the vertices seen looking along −z (Facing::Front) or +z (Facing::Back).
+std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, const RasterGrid& grid,
+                                       double tolerance, Facing facing);
 
 // `positions` are in the normalized frame. The reference point is the front vertex (not a back
 // vertex) of least depth; when every vertex is a back vertex, the deepest vertex overall.

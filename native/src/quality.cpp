@@ -42,7 +42,8 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
   // The two rasterizations of the relief are independent: one runs on the other core. Only the
   // viewer's side of its visibility is measured.
   auto front_visible_task = std::async(std::launch::async, [&] {
-    return visible_from(in.relief, in.faces, in.visibility_resolution, in.visibility_tolerance, Facing::Front);
+    return visible_from(in.relief, in.faces, make_grid(in.relief, in.visibility_resolution), in.visibility_tolerance,
+                        Facing::Front);
   });
   const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
   const std::vector<std::uint8_t> relief_front_visible = front_visible_task.get();
