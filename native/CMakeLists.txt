@@ -4,11 +4,13 @@ add_library(rilievo_core STATIC
   src/back_handles.cpp
   src/cholmod_factor.cpp
   src/enhance.cpp
+  src/errors.cpp
   src/frame.cpp
   src/hygiene.cpp
   src/handles_io.cpp
   src/locate.cpp
   src/mesh.cpp
+  src/mesh_checks.cpp
   src/mesh_io.cpp
   src/params.cpp
   src/operators.cpp
@@ -23,6 +25,7 @@ add_library(rilievo_core STATIC
   src/report.cpp
   src/shapes.cpp
   src/solver.cpp
+  src/stage.cpp
   src/targets.cpp
   src/topology.cpp
   src/voxel_grid.cpp

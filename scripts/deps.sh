@@ -10,7 +10,7 @@ packages=(
   libopenblas0-pthread
   python3-dev python3-venv python3-numpy pybind11-dev
   blender xvfb xauth libgl1-mesa-dri
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev libomp-14-dev
 )
 
 missing=()

@@ -26,6 +26,16 @@ rilievo::Mesh with_vertices(rilievo::Mesh mesh, const rilievo::Vertices& vertice
   return mesh;
 }
 
+// What `work` returns; what escapes it named by `activity` (errors.hpp).
+template <typename Work>
+auto named(const std::string& activity, double needed_bytes, Work&& work) -> decltype(work()) {
+  try {
+    return work();
+  } catch (...) {
+    rilievo::rethrow_named(activity, needed_bytes);
+  }
+}
+
 int fail(int code, const std::string& message) {
   std::cerr << "rilievo: error: " << message << "\n";
   return code;
@@ -172,7 +182,7 @@ int main(int argc, char** argv) {
     }
     if (hinted >= 0) rilievo::check_memory(before_reading, params.solve.memory_limit_bytes);
 
-    const rilievo::Mesh mesh = rilievo::read_mesh(input);
+    const rilievo::Mesh mesh = named("reading '" + input + "'", hinted >= 0 ? before_reading.peak_bytes : 0.0, [&] { return rilievo::read_mesh(input); });
     if (dry_run) {
       const rilievo::InputSummary summary = rilievo::inspect_input(mesh, params);
       const rilievo::RunEstimate estimate = rilievo::estimate_run(mesh.vertices.rows());
@@ -183,8 +193,9 @@ int main(int argc, char** argv) {
     std::optional<rilievo::HandleSets> handles;
     if (!handles_path.empty()) handles = rilievo::read_handles(handles_path, static_cast<int>(mesh.vertices.rows()));
 
-    const auto progress = [quiet](const std::string& stage, double seconds) {
-      if (!quiet) std::fprintf(stderr, "rilievo: %-13s %8.3f s\n", stage.c_str(), seconds);
+    const auto progress = [quiet](const rilievo::StageEvent& event) {
+      if (!quiet && event.seconds) std::fprintf(stderr, "rilievo: %-13s %8.3f s\n", event.stage.c_str(), *event.seconds);
+      return true;
     };
     rilievo::Relief relief;
     std::optional<rilievo::Printable> printable;
@@ -216,10 +227,11 @@ int main(int argc, char** argv) {
     } catch (...) {
       std::error_code ignored;
       for (const std::string& path : written) std::filesystem::remove(path, ignored);
-      throw;
+      rilievo::rethrow_named("writing the results");
     }
     if (!preview_prefix.empty())
-      for (const std::string& picture : rilievo::write_previews(preview_prefix, mesh, relief))
+      for (const std::string& picture :
+           named("drawing the previews", 0.0, [&] { return rilievo::write_previews(preview_prefix, mesh, relief); }))
         if (!quiet) std::fprintf(stderr, "rilievo: preview       %s\n", picture.c_str());
     if (!quiet)
       std::fprintf(stderr, "rilievo: %-13s %8.3f s  (%d back handles, %d attaching, %d connection)\n", "total",
@@ -229,6 +241,8 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const rilievo::InputError& e) {
     return fail(2, e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(1, rilievo::OutOfMemoryError("preparing the run", 0.0, rilievo::available_memory_bytes()).what());
   } catch (const std::exception& e) {
     return fail(1, e.what());
   }

@@ -41,14 +41,13 @@ void bind_printable(py::module_& module) {
       [](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
         const Mesh mesh = mesh_from(vertices, faces);
         py::dict relief_options(options);
+        const StageObserver observer(relief_options);
         const PrintParams print = print_params_from(relief_options);
         const ReliefParams params = params_from(relief_options);
         const std::optional<HandleSets> given = handles_from(handles);
         Printable made;
-        {
-          py::gil_scoped_release unlocked;
-          made = make_printable(mesh, params, print, given);
-        }
+        run_released(observer,
+                     [&](const ProgressFn& progress) { made = make_printable(mesh, params, print, given, progress); });
         py::dict result = to_python(made.result);
         result["relief"] = rows_of(made.relief.vertices);
         result["solid_vertices"] = rows_of(made.solid.vertices);
@@ -64,7 +63,7 @@ void bind_printable(py::module_& module) {
       py::arg("vertices"), py::arg("faces"), py::arg("handles") = py::none(),
       R"(Make a relief ready to print or mill.
 
-Keyword parameters: those of make_relief, and depth (the relief's exact height above the plane:
+Keyword parameters: those of make_relief (progress and cancel too), and depth (the relief's exact height above the plane:
 mm with a size, else input units), width_mm, height_mm, base_mm, margin_mm, outline
 ('rectangle' or 'silhouette'), dpi or samples. Returns make_relief's dict (its vertices in input
 units) and relief (n, 3: millimetres, relief frame, exact depth), solid_vertices and solid_faces

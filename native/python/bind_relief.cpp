@@ -10,6 +10,23 @@ namespace {
 
 Measure measured(bool measure) { return measure ? Measure::Quality : Measure::ReliefOnly; }
 
+// A re-solve of `solver` with the `progress` and `cancel` keywords listening, and then the relief.
+template <typename Resolve>
+py::dict resolved(ReliefSolver& solver, py::kwargs& options, Resolve&& resolve) {
+  const StageObserver observer(options);
+  if (!options.empty()) throw InputError("a re-solve takes progress and cancel as keywords, nothing else");
+  struct Listening {  // the observer hears this re-solve only
+    ReliefSolver& solver;
+    ~Listening() { solver.set_progress({}); }
+  };
+  run_released(observer, [&](const ProgressFn& progress) {
+    solver.set_progress(progress);
+    const Listening until_done{solver};
+    resolve();
+  });
+  return to_python(solver.relief());
+}
+
 }  // namespace
 
 void bind_relief(py::module_& module) {
@@ -17,13 +34,11 @@ void bind_relief(py::module_& module) {
       "make_relief",
       [](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
         const Mesh mesh = mesh_from(vertices, faces);
+        const StageObserver observer(options);
         const ReliefParams params = params_from(options);
         const std::optional<HandleSets> given = handles_from(handles);
         Relief relief;
-        {
-          py::gil_scoped_release unlocked;
-          relief = make_relief(mesh, params, given);
-        }
+        run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
         return to_python(relief);
       },
       py::arg("vertices"), py::arg("faces"), py::arg("handles") = py::none(),
@@ -32,55 +47,53 @@ void bind_relief(py::module_& module) {
 vertices: float64 (n, 3); faces: int (m, 3); handles: None, or a dict of vertex-index lists
 ('back', 'attaching', 'connection') to use instead of selecting them. Keyword parameters: view,
 up, alpha, beta (None = auto), t, theta, vd, grid, groups, epsilon, connect, method, frame,
-detail_limit, gradient_weight, smoothing. Returns a dict: vertices (n, 3), located (the initial
+detail_limit, gradient_weight, smoothing; progress (progress(stage, seconds): each stage as it
+starts, seconds None, and ends) and cancel (a threading.Event: the run stops at the next stage
+boundary once it is set, raising Cancelled). Returns a dict: vertices (n, 3), located (the initial
 location, before deformation), depth (n,), handles (int32 arrays) and report (the CLI's JSON
-report as a dict). Raises ValueError for bad input, RuntimeError when the solve fails.)");
+report as a dict). Raises ValueError for bad input, MemoryError when memory runs out,
+RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
 
   py::class_<ReliefSolver>(module, "ReliefSolver",
-                           "A relief that keeps its factorization: a change of beta re-solves without refactoring.")
+                           "A relief that keeps its factorization: a change of beta re-solves without refactoring. Takes "
+                           "make_relief's arguments; progress and cancel follow the first run, and each re-solve "
+                           "takes its own.")
       .def(py::init([](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
              const Mesh mesh = mesh_from(vertices, faces);
+             const StageObserver observer(options);
              const ReliefParams params = params_from(options);
              const std::optional<HandleSets> given = handles_from(handles);
-             py::gil_scoped_release unlocked;
-             return std::make_unique<ReliefSolver>(mesh, params, given);
+             std::unique_ptr<ReliefSolver> solver;
+             run_released(observer, [&](const ProgressFn& progress) {
+               solver = std::make_unique<ReliefSolver>(mesh, params, given, progress);
+               solver->set_progress({});  // the observer heard the first run; re-solves are quick and silent
+             });
+             return solver;
            }),
            py::arg("vertices"), py::arg("faces"), py::arg("handles") = py::none())
       .def("relief", [](const ReliefSolver& solver) { return to_python(solver.relief()); })
       .def(
           "resolve_beta",
-          [](ReliefSolver& solver, std::optional<double> beta, bool measure) {
-            {
-              py::gil_scoped_release unlocked;
-              solver.resolve_beta(beta, measured(measure));
-            }
-            return to_python(solver.relief());
+          [](ReliefSolver& solver, std::optional<double> beta, bool measure, py::kwargs options) {
+            return resolved(solver, options, [&] { solver.resolve_beta(beta, measured(measure)); });
           },
           py::arg("beta") = py::none(), py::arg("measure") = true,
           "Re-solve for another beta (None = auto) with the kept factorization. measure=False leaves the "
           "quality figures for measure_quality().")
       .def(
           "resolve_alpha",
-          [](ReliefSolver& solver, double alpha, std::optional<double> beta, bool measure) {
-            {
-              py::gil_scoped_release unlocked;
-              solver.resolve_alpha(alpha, beta, measured(measure));
-            }
-            return to_python(solver.relief());
+          [](ReliefSolver& solver, double alpha, std::optional<double> beta, bool measure, py::kwargs options) {
+            return resolved(solver, options, [&] { solver.resolve_alpha(alpha, beta, measured(measure)); });
           },
           py::arg("alpha"), py::arg("beta") = py::none(), py::arg("measure") = true,
           "Re-solve for another alpha (and beta) with the same handles and the kept factorization. "
           "measure=False leaves the quality figures for measure_quality().")
       .def(
           "resolve_handles",
-          [](ReliefSolver& solver, const py::object& handles, bool measure) {
+          [](ReliefSolver& solver, const py::object& handles, bool measure, py::kwargs options) {
             const std::optional<HandleSets> given = handles_from(handles);
             if (!given) throw py::value_error("handles must be a dict of vertex-index lists");
-            {
-              py::gil_scoped_release unlocked;
-              solver.resolve_handles(*given, measured(measure));
-            }
-            return to_python(solver.relief());
+            return resolved(solver, options, [&] { solver.resolve_handles(*given, measured(measure)); });
           },
           py::arg("handles"), py::arg("measure") = true,
           "Re-solve with edited handle sets (a dict like make_relief's), keeping alpha and beta: a few "

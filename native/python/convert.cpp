@@ -39,8 +39,9 @@ std::optional<HandleSets> handles_from(const py::object& handles) {
 
 ReliefParams params_from(const py::dict& options) {
   ReliefParams p;
-  for (const auto& [key_object, value] : options) {
-    const std::string key = key_object.cast<std::string>();
+  for (const auto& option : options) {
+    const std::string key = option.first.cast<std::string>();
+    const py::handle value = option.second;  // named, not bound: lambdas capture it (clang 14)
     const auto vector = [&] {
       const auto v = value.cast<std::vector<double>>();
       if (v.size() != 3) throw InputError(key + " must have three components");
@@ -69,6 +70,62 @@ ReliefParams params_from(const py::dict& options) {
   }
   validate_params(p);
   return p;
+}
+
+struct StageObserver::Callbacks {
+  py::object progress, cancel;
+  std::optional<py::error_already_set> failure;
+
+  // Held by the engine's copies of the callback, which may go on a thread without the GIL.
+  ~Callbacks() {
+    py::gil_scoped_acquire locked;
+    failure.reset();
+    progress = py::object();
+    cancel = py::object();
+  }
+};
+
+StageObserver::StageObserver(py::dict& options) {
+  const auto take = [&](const char* key) {
+    py::object value = py::none();
+    if (options.contains(key)) {
+      value = options[key];
+      PyDict_DelItemString(options.ptr(), key);
+    }
+    return value;
+  };
+  py::object progress = take("progress"), cancel = take("cancel");
+  if (progress.is_none() && cancel.is_none()) return;
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw InputError("progress must be callable as progress(stage, seconds)");
+  if (!cancel.is_none() && !py::hasattr(cancel, "is_set"))
+    throw InputError("cancel must have is_set() (a threading.Event)");
+  callbacks_ = std::make_shared<Callbacks>();
+  callbacks_->progress = std::move(progress);
+  callbacks_->cancel = std::move(cancel);
+}
+
+ProgressFn StageObserver::progress() const {
+  if (!callbacks_) return {};
+  return [callbacks = callbacks_](const StageEvent& event) {
+    py::gil_scoped_acquire locked;
+    try {
+      if (!callbacks->progress.is_none())
+        callbacks->progress(event.stage, event.seconds ? py::cast(*event.seconds) : py::none());
+      return callbacks->cancel.is_none() || !callbacks->cancel.attr("is_set")().cast<bool>();
+    } catch (py::error_already_set& error) {
+      callbacks->failure.emplace(std::move(error));
+      return false;
+    }
+  };
+}
+
+void StageObserver::raise_if_failed() const {
+  if (callbacks_ && callbacks_->failure) {
+    py::error_already_set failure = std::move(*callbacks_->failure);
+    callbacks_->failure.reset();
+    throw failure;
+  }
 }
 
 py::array_t<std::int32_t> indices(const std::vector<int>& values) {

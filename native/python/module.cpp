@@ -1,6 +1,8 @@
 // _rilievo: the Python face of the core. NumPy in and out; the GIL is released while the core
-// works; InputError becomes ValueError and std::runtime_error RuntimeError (pybind11's own
-// translations), with the message the CLI prints.
+// works; InputError becomes ValueError, OutOfMemoryError MemoryError, Cancelled _rilievo.Cancelled
+// and any other std::runtime_error RuntimeError, each with the message the CLI prints.
+#include <rilievo/errors.hpp>
+
 #include <pybind11/pybind11.h>
 
 namespace py = pybind11;
@@ -10,6 +12,14 @@ void bind_printable(py::module_& module);
 
 PYBIND11_MODULE(_rilievo, module) {
   module.doc() = "Rilievo's relief engine: turn a triangle mesh into a high relief.";
+  py::register_exception<rilievo::Cancelled>(module, "Cancelled");
+  py::register_exception_translator([](std::exception_ptr raised) {
+    try {
+      if (raised) std::rethrow_exception(raised);
+    } catch (const rilievo::OutOfMemoryError& error) {
+      PyErr_SetString(PyExc_MemoryError, error.what());
+    }
+  });
   bind_relief(module);
   bind_printable(module);
 }

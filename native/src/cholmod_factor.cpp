@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <initializer_list>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -32,7 +33,7 @@ cholmod_sparse* lower_triangle(const Eigen::SparseMatrix<double>& matrix, cholmo
   const Eigen::SparseMatrix<double> lower = matrix.triangularView<Eigen::Lower>();
   cholmod_sparse* a = cholmod_l_allocate_sparse(lower.rows(), lower.cols(), lower.nonZeros(), 1, 1, -1,
                                                 CHOLMOD_REAL, common);
-  if (!a) throw std::runtime_error("CHOLMOD could not allocate the system matrix (out of memory?)");
+  if (!a) throw std::bad_alloc();  // CHOLMOD returns nothing only when its allocation fails
   auto* column_start = static_cast<SuiteSparse_long*>(a->p);
   auto* row_index = static_cast<SuiteSparse_long*>(a->i);
   auto* value = static_cast<double*>(a->x);
@@ -63,9 +64,8 @@ struct CholmodAnalysis::Impl {
     cholmod_l_free_sparse(&a, c);
     flops = c->fl;
     nonzeros = c->lnz;
-    if (!symbolic)
-      throw std::runtime_error(c->status == CHOLMOD_OUT_OF_MEMORY ? "CHOLMOD ran out of memory ordering the system"
-                                                                  : "CHOLMOD could not order the system");
+    if (!symbolic && c->status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+    if (!symbolic) throw std::runtime_error("CHOLMOD could not order the system");
   }
 };
 
@@ -77,7 +77,7 @@ CholmodAnalysis::CholmodAnalysis(const LowerPattern& pattern) : impl_(std::make_
   cholmod_common* common = &impl_->common.common;
   cholmod_sparse* a = cholmod_l_allocate_sparse(pattern.size, pattern.size, pattern.rows.size(), 1, 1, -1,
                                                 CHOLMOD_PATTERN, common);
-  if (!a) throw std::runtime_error("CHOLMOD could not allocate the system's pattern (out of memory?)");
+  if (!a) throw std::bad_alloc();
   std::copy(pattern.column_start.begin(), pattern.column_start.end(), static_cast<SuiteSparse_long*>(a->p));
   std::copy(pattern.rows.begin(), pattern.rows.end(), static_cast<SuiteSparse_long*>(a->i));
   impl_->analyse(a);
@@ -107,17 +107,14 @@ CholmodFactor::CholmodFactor(const CholmodAnalysis& analysis, const Eigen::Spars
   cholmod_common* common = &impl_->common.common;
   impl_->n = matrix.rows();
   impl_->factor = cholmod_l_copy_factor(analysis.impl_->symbolic, common);
-  if (!impl_->factor) throw std::runtime_error("CHOLMOD could not allocate the factor (out of memory?)");
+  if (!impl_->factor) throw std::bad_alloc();
   cholmod_sparse* a = lower_triangle(matrix, common);
   const bool factored = cholmod_l_factorize(a, impl_->factor, common);
   cholmod_l_free_sparse(&a, common);
-  if (!factored || common->status == CHOLMOD_NOT_POSDEF || impl_->factor->minor < static_cast<size_t>(impl_->n)) {
-    const std::string reason = common->status == CHOLMOD_OUT_OF_MEMORY
-                                   ? "CHOLMOD ran out of memory factoring the system"
-                                   : "the constrained system is not positive definite (a part of the mesh held by "
-                                     "no handle, or faces so degenerate that they connect nothing)";
-    throw std::runtime_error(reason);
-  }
+  if (common->status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+  if (!factored || common->status == CHOLMOD_NOT_POSDEF || impl_->factor->minor < static_cast<size_t>(impl_->n))
+    throw std::runtime_error("the constrained system is not positive definite (a part of the mesh held by no handle, "
+                             "or faces so degenerate that they connect nothing)");
   const auto* order = static_cast<const SuiteSparse_long*>(impl_->factor->Perm);
   impl_->position.resize(static_cast<size_t>(impl_->n));
   for (Eigen::Index k = 0; k < impl_->n; ++k) impl_->position[order[k]] = k;
@@ -179,12 +176,12 @@ Eigen::MatrixXd solve_steps(cholmod_factor* factor, cholmod_common* common, cons
   const SingleThreadedBlas one_thread(rhs.cols() == 1);
   const Eigen::Index n = rhs.rows(), columns = rhs.cols();
   cholmod_dense* current = cholmod_l_allocate_dense(n, columns, n, CHOLMOD_REAL, common);
-  if (!current) throw std::runtime_error("CHOLMOD could not allocate the right-hand side (out of memory?)");
+  if (!current) throw std::bad_alloc();
   Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(current->x), n, columns) = rhs;
   for (const int step : steps) {
     cholmod_dense* next = cholmod_l_solve(step, factor, current, common);
     cholmod_l_free_dense(&current, common);
-    if (!next) throw std::runtime_error("CHOLMOD's solve failed (out of memory?)");
+    if (!next) throw std::bad_alloc();  // a solve of a factor fails only when its allocation does
     current = next;
   }
   Eigen::MatrixXd result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(current->x), n, columns);

@@ -28,12 +28,20 @@ class ArrayImporter : public OpenMesh::IO::BaseImporter {
   using EdgeHandle = OpenMesh::EdgeHandle;
   using StatusInfo = OpenMesh::Attributes::StatusInfo;
 
+  // A reader that yields more than its file's bytes can hold (at least 3 bytes a vertex, 1 a
+  // triangle, in any format) is reading past the file's end: a damaged file OpenMesh believed.
+  struct Overrun {};
+
+  explicit ArrayImporter(long long file_bytes) : file_bytes(file_bytes) {}
+
+  const long long file_bytes;
   std::vector<std::array<double, 3>> points;
   std::vector<std::array<int, 3>> triangles;  // polygons fanned from their first corner
   int polygons = 0;
 
   VertexHandle add_vertex(const Vec3f& p) override { return add_vertex(Vec3d(p[0], p[1], p[2])); }
   VertexHandle add_vertex(const Vec3d& p) override {
+    if (static_cast<long long>(points.size()) >= file_bytes / 3 + 1) throw Overrun{};
     points.push_back({p[0], p[1], p[2]});
     return VertexHandle(static_cast<int>(points.size()) - 1);
   }

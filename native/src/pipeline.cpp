@@ -11,6 +11,7 @@
 #include "parts.hpp"
 #include "quality.hpp"
 #include "solver.hpp"
+#include "stage.hpp"
 #include "targets.hpp"
 #include "topology.hpp"
 #include "weld.hpp"
@@ -169,12 +170,9 @@ struct ReliefSolver::State {
 
   template <typename Work>
   void stage(const std::string& name, Work&& work) {
-    const auto begin = std::chrono::steady_clock::now();
-    work();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    relief.seconds.push_back({name, seconds});
-    if (progress) progress(name, seconds);
+    run_stage(name, progress, needed_bytes(), relief.seconds, work);
   }
+  double needed_bytes() const { return estimate_run(mesh.vertices.rows()).peak_bytes; }
 
   void run(const std::optional<HandleSets>& given);
   void prepare();
@@ -579,10 +577,14 @@ void ReliefSolver::State::finish() {
 ReliefSolver::ReliefSolver(const Mesh& mesh, const ReliefParams& params, const std::optional<HandleSets>& handles,
                            const ProgressFn& progress)
     : state_(std::make_unique<State>()) {
-  state_->mesh = mesh;
-  state_->params = params;
-  state_->progress = progress;
-  state_->run(handles);
+  try {
+    state_->mesh = mesh;
+    state_->params = params;
+    state_->progress = progress;
+    state_->run(handles);
+  } catch (...) {
+    rethrow_named("making the relief", estimate_run(mesh.vertices.rows()).peak_bytes);
+  }
 }
 
 ReliefSolver::~ReliefSolver() = default;
@@ -591,6 +593,7 @@ ReliefSolver& ReliefSolver::operator=(ReliefSolver&&) noexcept = default;
 
 const Relief& ReliefSolver::relief() const { return state_->relief; }
 int ReliefSolver::factorizations() const { return state_->factorizations; }
+void ReliefSolver::set_progress(ProgressFn progress) { state_->progress = std::move(progress); }
 
 const Relief& ReliefSolver::resolve_beta(std::optional<double> beta, Measure measure) {
   return resolve_alpha(state_->params.locate.alpha, beta, measure);
@@ -605,8 +608,12 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.params = changed;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
-  s.location.positions.col(2) = alpha * s.location.depth;
-  s.deform_and_finish(measure);
+  try {
+    s.location.positions.col(2) = alpha * s.location.depth;
+    s.deform_and_finish(measure);
+  } catch (...) {
+    rethrow_named("re-solving the relief", s.needed_bytes());
+  }
   return s.relief;
 }
 
@@ -614,8 +621,12 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   State& s = *state_;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
-  if (s.solves()) s.select_handles(handles);
-  s.deform_and_finish(measure);
+  try {
+    if (s.solves()) s.select_handles(handles);
+    s.deform_and_finish(measure);
+  } catch (...) {
+    rethrow_named("re-solving the relief", s.needed_bytes());
+  }
   return s.relief;
 }
 

@@ -8,6 +8,7 @@
 // three-axis mill or a print seen from the front makes of the relief.
 #include "png_image.hpp"
 #include "raster.hpp"
+#include "stage.hpp"
 
 #include <rilievo/printable.hpp>
 
@@ -311,10 +312,9 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.depth_mm = std::max(0.0, out.relief.vertices.col(2).maxCoeff());
   out.width_mm = width * out.mm_per_unit;
   out.height_mm = height * out.mm_per_unit;
-  const auto begin = std::chrono::steady_clock::now();
-  out.solid = plate_solid(out.relief, print_params, &out.height_map);
-  if (progress) progress("plate", std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
   out.result = solver.relief();
+  run_stage("plate", progress, 0.0, out.result.seconds,
+            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map); });
   return out;
 }
 

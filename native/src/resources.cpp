@@ -1,3 +1,5 @@
+#include "mesh_checks.hpp"
+
 #include <rilievo/mesh.hpp>
 #include <rilievo/resources.hpp>
 
@@ -12,16 +14,12 @@
 
 namespace rilievo {
 
-namespace {
-
 std::string gigabytes(double bytes) {
   std::ostringstream text;
   text.precision(3);
   text << bytes / 1e9 << " GB";
   return text.str();
 }
-
-}  // namespace
 
 RunEstimate estimate_run(long long vertices) {
   // The benchmark (README, Speed): peaks of 0.64 GB at 100k vertices, 3.1 GB at 500k, 6.4 GB at
@@ -55,33 +53,10 @@ void check_memory(const RunEstimate& estimate, double limit_bytes) {
 }
 
 long long vertex_count_hint(const std::string& path) {
-  std::error_code error;
-  const auto bytes = static_cast<long long>(std::filesystem::file_size(path, error));
-  if (error) return -1;
-  std::ifstream file(path, std::ios::binary);
-  std::string extension = std::filesystem::path(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (extension == ".stl") {
-    char header[84] = {};
-    file.read(header, sizeof header);
-    std::uint32_t triangles = 0;
-    std::copy(header + 80, header + 84, reinterpret_cast<char*>(&triangles));
-    // Binary only when the size agrees with the count; a closed mesh has half as many vertices.
-    if (file && bytes == 84 + 50 * static_cast<long long>(triangles)) return triangles / 2 + 2;
-    return -1;
-  }
-  std::string line;
-  if (extension == ".ply") {
-    for (int k = 0; k < 64 && std::getline(file, line); ++k) {
-      if (line.rfind("element vertex ", 0) == 0) return std::atoll(line.c_str() + 15);
-      if (line.rfind("end_header", 0) == 0) break;
-    }
-  }
-  if (extension == ".off") {
-    std::string magic;
-    long long vertices = 0;
-    if (file >> magic >> vertices && magic.find("OFF") != std::string::npos) return vertices;
-  }
+  const HeaderCounts counts = checked_header_counts(path);
+  if (counts.vertices) return *counts.vertices;
+  // STL says only its triangles: a closed mesh has half as many vertices.
+  if (counts.faces && lowercase_extension(path) == ".stl") return *counts.faces / 2 + 2;
   return -1;  // OBJ says nothing before its last line
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // The built rilievo command line, run as a user runs it, for the tests that drive it.
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -13,14 +14,28 @@ namespace rilievo::testing {
 struct CliRun {
   int exit_code = -1;
   std::string stderr_text;
+  double peak_mb = 0.0;  // the largest resident memory the command reached
 };
 
-// Runs `rilievo ARGUMENTS`, its standard error going through the file `log` (removed after).
-inline CliRun run_cli(const std::string& arguments, const std::filesystem::path& log) {
-  const std::string command = std::string(RILIEVO_CLI) + " " + arguments + " 2>" + log.string();
-  const int status = std::system(command.c_str());
+// Runs `rilievo ARGUMENTS` through the shell, its standard error going through the file `log`
+// (removed after); `environment` ("NAME=value ...") is set for it alone.
+inline CliRun run_cli(const std::string& arguments, const std::filesystem::path& log,
+                      const std::string& environment = "") {
+  const std::string command =
+      (environment.empty() ? "" : "env " + environment + " ") + RILIEVO_CLI + " " + arguments + " 2>" + log.string();
   CliRun run;
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const pid_t child = fork();
+  if (child == 0) {
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  // The shell's usage includes the command it waited for: its peak is the command's.
+  if (child > 0 && wait4(child, &status, 0, &usage) == child) {
+    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.peak_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  }
   {
     std::ifstream text(log);
     run.stderr_text.assign(std::istreambuf_iterator<char>(text), {});

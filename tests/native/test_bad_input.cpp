@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 struct Outcome {
   int exit_code = -1;
   std::string message;
+  double peak_mb = 0.0;
   nlohmann::json report;  // when the run succeeded
 };
 
@@ -53,6 +54,8 @@ void write(const fs::path& path, const std::string& text) { std::ofstream(path, 
 const auto refused = [](const std::string& words, int code = 2) {
   return [words, code](const Outcome& o) {
     EXPECT_EQ(o.exit_code, code) << o.message;
+    // A refusal costs next to nothing, whatever the file claims.
+    EXPECT_LT(o.peak_mb, 100.0) << o.message;
     EXPECT_EQ(o.message.rfind("rilievo: error: ", 0), 0u) << o.message;
     EXPECT_EQ(std::count(o.message.begin(), o.message.end(), '\n'), 1) << o.message;
     EXPECT_NE(o.message.find(words), std::string::npos) << o.message;
@@ -63,6 +66,7 @@ const auto refused = [](const std::string& words, int code = 2) {
 const auto made = [](std::map<std::string, int> expect = {}) {
   return [expect](const Outcome& o) {
     ASSERT_EQ(o.exit_code, 0) << o.message;
+    EXPECT_GT(o.peak_mb, 5.0) << "the peak memory a refusal is held under is measured";
     EXPECT_EQ(o.report["quality"]["front_cut"], 0.0);
     EXPECT_LE(o.report["solve"]["residual"].get<double>(), 1e-8);
     for (const auto& [key, count] : expect) {
@@ -71,6 +75,21 @@ const auto made = [](std::map<std::string, int> expect = {}) {
     }
   };
 };
+
+// A binary PLY whose header claims `vertices` and `faces` and whose data holds `vertex_records`
+// vertices (three floats) and `face_bytes` bytes of faces (an empty list of each corner's int).
+std::string binary_ply(const std::string& vertices, const std::string& faces, int vertex_records, int face_bytes,
+                       const std::string& count_type = "uchar") {
+  std::string bytes = "ply\nformat binary_little_endian 1.0\nelement vertex " + vertices +
+                      "\nproperty float x\nproperty float y\nproperty float z\nelement face " + faces +
+                      "\nproperty list " + count_type + " int vertex_indices\nend_header\n";
+  for (int v = 0; v < vertex_records; ++v) {
+    const float corner[3] = {static_cast<float>(v % 2), static_cast<float>(v / 2), 0.0f};
+    bytes.append(reinterpret_cast<const char*>(corner), sizeof corner);
+  }
+  bytes.append(static_cast<size_t>(face_bytes), '\0');
+  return bytes;
+}
 
 Mesh with_face(Mesh mesh, Eigen::Vector3i face) {
   mesh.faces.conservativeResize(mesh.faces.rows() + 1, 3);
@@ -332,6 +351,61 @@ std::vector<BadInput> cases() {
                     return std::string();
                   },
                   refused("not a valid OFF file")});
+  // Headers are claims: a count beyond 64 bits, beyond a mesh index or beyond the file's bytes.
+  rows.push_back({"BinaryPlyClaimingFacesBeyond64Bits", "claims.ply", [](const fs::path& d) {
+                    // Like the 263 bytes the reader fuzzer found, which OpenMesh grew to 19 GB reading.
+                    write(d / "claims.ply", binary_ply("3", "66666666666666666661", 3, 21));
+                    return std::string();
+                  },
+                  refused("claims 66666666666666666661 faces, a count beyond 64 bits")});
+  rows.push_back({"PlyClaimingMoreVerticesThanAnIndexHolds", "index.ply", [](const fs::path& d) {
+                    write(d / "index.ply", binary_ply("4000000000", "1", 3, 1));
+                    return std::string();
+                  },
+                  refused("claims 4000000000 vertices, more than a mesh index can number")});
+  rows.push_back({"PlyClaimingMoreVerticesThanItsBytesHold", "many.ply", [](const fs::path& d) {
+                    write(d / "many.ply", binary_ply("2000000000", "1", 3, 1));
+                    return std::string();
+                  },
+                  refused("claims 2000000000 vertices, but the")});
+  rows.push_back({"BinaryPlyFaceListBeyondAFace", "list.ply", [](const fs::path& d) {
+                    std::string bytes = binary_ply("3", "1", 3, 0, "int");
+                    const std::int32_t corners = 5000;
+                    bytes.append(reinterpret_cast<const char*>(&corners), 4);
+                    write(d / "list.ply", bytes);
+                    return std::string();
+                  },
+                  refused("holds a list of 5000 values")});
+  rows.push_back({"StlWhoseTriangleCountOutrunsTheFile", "outrun.stl", [](const fs::path& d) {
+                    const std::uint32_t triangles = 100000000;
+                    std::string bytes(80, '\0');
+                    bytes.append(reinterpret_cast<const char*>(&triangles), 4);
+                    bytes.append(50, '\0');
+                    write(d / "outrun.stl", bytes);
+                    return std::string();
+                  },
+                  refused("claims 100000000 triangles")});
+  rows.push_back({"ObjIndexBeyond64Bits", "index.obj", [](const fs::path& d) {
+                    write(d / "index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 123456789012345678901234\n");
+                    return std::string();
+                  },
+                  refused("line 4: the face corner '123456789012345678901234' names an index beyond 64 bits")});
+  rows.push_back({"OffCountBeyondAnIndex", "many.off", [](const fs::path& d) {
+                    write(d / "many.off", "OFF\n3000000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+                    return std::string();
+                  },
+                  refused("claims 3000000000 vertices, more than a mesh index can number")});
+  rows.push_back({"BinaryStlWhoseHeaderSaysSolid", "solid.stl", [=](const fs::path& d) {
+                    // Binary STLs from some CAD programs start their 80-byte header with "solid".
+                    write_mesh_atomic((d / "plain.stl").string(), sphere);
+                    std::ifstream plain(d / "plain.stl", std::ios::binary);
+                    std::string bytes((std::istreambuf_iterator<char>(plain)), {});
+                    bytes.replace(0, 12, "solid export");
+                    write(d / "solid.stl", bytes);
+                    fs::remove(d / "plain.stl");
+                    return std::string();
+                  },
+                  made()});
   rows.push_back({"UnsupportedFormat", "model.fbx", [](const fs::path& d) {
                     write(d / "model.fbx", "Kaydara FBX Binary");
                     return std::string();
@@ -366,6 +440,7 @@ TEST_P(BadInputs, AreHandledAsTheReliabilityTableSays) {
   Outcome outcome;
   outcome.exit_code = run.exit_code;
   outcome.message = run.stderr_text;
+  outcome.peak_mb = run.peak_mb;
   if (outcome.exit_code == 0) {
     outcome.report = nlohmann::json::parse(std::ifstream(report));
     EXPECT_TRUE(read_mesh(out.string()).vertices.allFinite());

@@ -4,6 +4,7 @@ factorization, and the GIL released while the engine works.
 RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python
 """
 import os
+import re
 import sys
 import threading
 
@@ -181,3 +182,75 @@ def test_the_gil_is_released_while_the_engine_works():
     done.set()
     counter.join()
     assert during > 1000, "the other thread could not run while the engine worked"
+
+
+def test_progress_hears_each_stage_start_and_end_from_a_worker_thread():
+    vertices, faces = bumps(30)
+    heard = []
+    result = {}
+
+    def work():
+        result["relief"] = _rilievo.make_relief(vertices, faces, progress=lambda stage, seconds: heard.append(
+            (stage, seconds, threading.current_thread().name)))
+
+    worker = threading.Thread(target=work, name="worker")
+    worker.start()
+    worker.join()
+    seconds = result["relief"]["report"]["seconds"]
+    stages = [stage for stage, ended, _ in heard if ended is not None]
+    assert sorted(stages) == sorted(key for key in seconds if key != "total")
+    assert stages[0] == "frame" and stages[-1] == "quality"
+    assert [stage for stage, ended, _ in heard if ended is None] == stages
+    assert {thread for _, _, thread in heard} == {"worker"}
+
+
+def test_cancel_stops_the_run_at_the_next_stage_boundary():
+    vertices, faces = bumps(30)
+    cancel = threading.Event()
+    started = []
+
+    def progress(stage, seconds):
+        if seconds is None:
+            started.append(stage)
+        if stage == "targets" and seconds is not None:
+            cancel.set()
+
+    with pytest.raises(_rilievo.Cancelled, match="cancelled after computing the handles' targets"):
+        _rilievo.make_relief(vertices, faces, progress=progress, cancel=cancel)
+    assert started[-1] == "targets" and "solve" not in started
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    with pytest.raises(_rilievo.Cancelled, match="cancelled before"):
+        solver.resolve_alpha(0.3, cancel=cancel)
+
+
+def test_an_exception_in_progress_stops_the_run_and_is_raised():
+    vertices, faces = bumps(20)
+
+    def progress(stage, seconds):
+        if stage == "enhance":
+            raise KeyError("the callback's own")
+
+    with pytest.raises(KeyError, match="the callback's own"):
+        _rilievo.make_relief(vertices, faces, progress=progress)
+
+
+def test_memory_that_runs_out_is_a_memory_error_naming_the_stage(tmp_path):
+    # In a process where every allocation above 8 MB fails, as on a machine without the memory.
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import os, sys\n"
+        f"sys.path.insert(0, {os.environ['RILIEVO_MODULE_DIR']!r})\n"
+        f"sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
+        "import _rilievo, test_module\n"
+        "vertices, faces = test_module.bumps(140)\n"
+        "os.environ['RILIEVO_FAIL_ALLOCATIONS_ABOVE_MB'] = '8'\n"
+        "try:\n"
+        "    _rilievo.make_relief(vertices, faces)\n"
+        "except MemoryError as error:\n"
+        "    print('MemoryError:', error)\n")
+    import subprocess
+    environment = dict(os.environ, LD_PRELOAD=os.environ["RILIEVO_LARGE_ALLOCATIONS_FAIL"])
+    run = subprocess.run([sys.executable, str(script)], env=environment, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert re.fullmatch(r"MemoryError: out of memory while [a-z' ]+ \(about [0-9.]+ GB needed, [0-9.e+]+ GB free\)\n",
+                        run.stdout), run.stdout + run.stderr

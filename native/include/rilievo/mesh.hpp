@@ -1,8 +1,9 @@
 #pragma once
 // A triangle mesh as two plain matrices, so the API carries no mesh library's types.
+#include <rilievo/errors.hpp>
+
 #include <Eigen/Core>
 
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,13 +15,6 @@ using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;        // 
 struct Mesh {
   Vertices vertices;
   Faces faces;
-};
-
-// Raised for input the caller can fix (bad mesh, bad parameter, bad handle file). The CLI
-// prints its message as the one-line reason; the Python module turns it into ValueError.
-class InputError : public std::invalid_argument {
- public:
-  using std::invalid_argument::invalid_argument;
 };
 
 // Rows gathered one by one, as the matrices: what generators and filters build.

@@ -84,12 +84,20 @@ struct Relief {
 // hygiene. Throws InputError for what a run would refuse.
 InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params);
 
-// Called after each stage, with its name and wall time.
-using ProgressFn = std::function<void(const std::string& stage, double seconds)>;
+// A stage of a run as it starts and as it ends.
+struct StageEvent {
+  std::string stage;              // "frame", "locate", ..., "solve", "quality": the report's "seconds" keys
+  std::optional<double> seconds;  // empty as the stage starts; its wall time once it has ended
+};
+
+// Hears each stage start and end. Returning false stops the run at that stage boundary: it
+// throws Cancelled (errors.hpp).
+using ProgressFn = std::function<bool(const StageEvent&)>;
 
 // Runs the whole pipeline once. `handles`, when given, replaces handle selection (an artist's
-// edited sets come back this way). Throws InputError for bad input, std::runtime_error when the
-// solve fails.
+// edited sets come back this way). Throws InputError for bad input, OutOfMemoryError or StageError
+// (errors.hpp) naming the stage that failed (the solve among them), Cancelled when `progress`
+// stops it.
 Relief make_relief(const Mesh& mesh, const ReliefParams& params,
                    const std::optional<HandleSets>& handles = std::nullopt,
                    const ProgressFn& progress = {});
@@ -126,6 +134,7 @@ class ReliefSolver {
   // The quality figures of the current relief, when its re-solve left them out.
   const Relief& measure_quality();
   int factorizations() const;  // numeric factorizations of the system so far
+  void set_progress(ProgressFn progress);  // what hears the re-solves' stages from now on
 
  private:
   struct State;

@@ -13,6 +13,9 @@ struct RunEstimate {
 
 RunEstimate estimate_run(long long vertices);
 
+// "1.23 GB": a size as the messages give it.
+std::string gigabytes(double bytes);
+
 // MemAvailable from /proc/meminfo (physical memory where that is missing).
 double available_memory_bytes();
 
@@ -21,6 +24,8 @@ void check_memory(const RunEstimate& estimate, double limit_bytes = 0.0);
 
 // How many vertices a mesh file holds, from its header (binary STL whose size agrees with its
 // count, PLY, OFF) without reading the rest; −1 when the header does not say (OBJ, ASCII STL).
+// Throws InputError when a count cannot be true: beyond 64 bits or a mesh index, or more than
+// the file's bytes can hold.
 long long vertex_count_hint(const std::string& path);
 
 }  // namespace rilievo
