@@ -12,21 +12,28 @@ bl_info = {
 
 import bpy
 
-from . import operators, props, ui
+from . import jobs, operators, props, ui
 
 CLASSES = props.CLASSES + operators.CLASSES + ui.CLASSES
+# What each handler list calls: a loaded file lets the kept solvers go, and an undo, redo or load
+# makes what running jobs read from the scene stale.
+HANDLERS = (("load_pre", operators.forget_solvers), ("load_pre", jobs.scene_changed),
+            ("undo_post", jobs.scene_changed), ("redo_post", jobs.scene_changed))
 
 
 def register():
     for cls in CLASSES:
         bpy.utils.register_class(cls)
     bpy.types.Scene.rilievo = bpy.props.PointerProperty(type=props.RilievoSettings)
-    bpy.app.handlers.load_pre.append(operators.forget_solvers)
+    for kind, handler in HANDLERS:
+        getattr(bpy.app.handlers, kind).append(handler)
 
 
 def unregister():
-    if operators.forget_solvers in bpy.app.handlers.load_pre:
-        bpy.app.handlers.load_pre.remove(operators.forget_solvers)
+    jobs.stop_all()
+    for kind, handler in HANDLERS:
+        if handler in getattr(bpy.app.handlers, kind):
+            getattr(bpy.app.handlers, kind).remove(handler)
     if bpy.app.timers.is_registered(operators.measure_live_quality):
         bpy.app.timers.unregister(operators.measure_live_quality)
     operators.forget_solvers()

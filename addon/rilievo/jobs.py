@@ -3,25 +3,68 @@ operator polls it on a timer, and Blender's data is touched only on the main thr
 import threading
 import time
 
+import bpy
+
+# Jobs whose worker still runs: a file load or undo makes their results stale, unregistering
+# stops them.
+RUNNING = set()
+
 
 class EngineJob:
-    """Runs `work()` in a daemon thread; `result` or `error` is set when `done`."""
+    """Runs `work(progress, cancel)` in a daemon thread; `result` or `error` is set when `done`.
+
+    The engine calls `progress(stage, seconds)` from the worker as each stage starts (seconds None)
+    and ends, and stops at the next stage boundary once `cancel` is set.
+    """
 
     def __init__(self, work):
         self.result = None
         self.error = None
         self.done = False
+        self.stage = None  # the stage running now
+        self.stages_ended = 0
+        self.events = []  # (stage, seconds or None, monotonic time), as the engine reported them
+        self.cancel = threading.Event()
+        self.stopped_at = None  # when stop() was called
+        self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
         self.started = time.monotonic()
         self._thread = threading.Thread(target=self._run, args=(work,), daemon=True)
+        RUNNING.add(self)
         self._thread.start()
+
+    def _progress(self, stage, seconds):
+        self.events.append((stage, seconds, time.monotonic()))
+        if seconds is None:
+            self.stage = stage
+        else:
+            self.stages_ended += 1
 
     def _run(self, work):
         try:
-            self.result = work()
+            self.result = work(self._progress, self.cancel)
         except Exception as error:  # handed to the main thread, which reports it
             self.error = error
         finally:
             self.done = True
+            RUNNING.discard(self)
+
+    def stop(self):
+        """Tells the worker to stop at the engine's next stage boundary."""
+        if self.stopped_at is None:
+            self.stopped_at = time.monotonic()
+        self.cancel.set()
 
     def elapsed(self):
         return time.monotonic() - self.started
+
+
+@bpy.app.handlers.persistent
+def scene_changed(*_):
+    """Handler for undo, redo and file loads: what running jobs read from the scene is stale."""
+    for job in list(RUNNING):
+        job.scene_changed = True
+
+
+def stop_all():
+    for job in list(RUNNING):
+        job.stop()

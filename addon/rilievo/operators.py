@@ -22,6 +22,10 @@ except ImportError as error:  # reported by every operator instead of breaking r
     engine = None
     ENGINE_ERROR = f"Rilievo's engine module could not be loaded: {error}"
 
+# What a run can end with, each reported in the engine's own words: bad input (ValueError), a
+# stage that failed (RuntimeError), memory that ran out (MemoryError), a cancel.
+ENGINE_ERRORS = (ValueError, RuntimeError, MemoryError) + ((engine.Cancelled,) if engine else ())
+
 
 class KeptSolver:
     """A relief's ReliefSolver and the engine parameters it stands at."""
@@ -97,24 +101,37 @@ def store_report(context, obj, report):
 
 
 class Request:
-    """What an operator hands the worker and gets back."""
+    """What an operator hands the worker and gets back. It names the objects it came from rather
+    than holding them: the worker's run may outlive them (deleted, or undone)."""
 
     def __init__(self, source, vertices, triangles, params):
-        self.source = source
+        self.source_name = source.name
         self.vertices = vertices
         self.triangles = triangles
         self.params = params
         self.handles = None
         self.live = False
         self.solver = None
+        self.relief_name = None
 
-    def run(self):
+    def run(self, progress=None, cancel=None):
+        listening = {"progress": progress, "cancel": cancel}
         if self.solver is not None:  # a kept solver: only the handles changed
-            return self.solver.resolve_handles(self.handles)
+            return self.solver.resolve_handles(self.handles, **listening)
         if not self.live:
-            return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params)
-        self.solver = engine.ReliefSolver(self.vertices, self.triangles, self.handles, frame="input", **self.params)
+            return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params,
+                                      **listening)
+        self.solver = engine.ReliefSolver(self.vertices, self.triangles, self.handles, frame="input", **self.params,
+                                          **listening)
         return self.solver.relief()
+
+    def gone(self):
+        """Why the scene can no longer take this request's result: an object it came from was
+        deleted. None while they are all there."""
+        for name, role in ((self.source_name, "source"), (self.relief_name, "relief")):
+            if name is not None and name not in bpy.data.objects:
+                return f"the {role} '{name}' was deleted while Rilievo worked: nothing was added"
+        return None
 
 
 def _overrides(operator):
@@ -205,7 +222,7 @@ class EngineOperator:
         try:
             request = self.prepare(context)
             self.apply(context, request, request.run())
-        except (ValueError, RuntimeError) as error:
+        except ENGINE_ERRORS as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         return {"FINISHED"}
@@ -215,7 +232,7 @@ class EngineOperator:
             return self.execute(context)
         try:
             self._request = self.prepare(context)
-        except (ValueError, RuntimeError) as error:
+        except ENGINE_ERRORS as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self._job = jobs.EngineJob(self._request.run)
@@ -226,13 +243,17 @@ class EngineOperator:
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
+        job = self._job
         if event.type == "ESC":
-            self._finish(context)
-            self.report({"WARNING"}, "Rilievo: cancelled, nothing changed")
-            return {"CANCELLED"}
+            return self._stop(context, "Rilievo: cancelled, nothing changed")
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
-        job = self._job
+        if job.scene_changed:
+            return self._stop(context, "Rilievo: the scene was undone or reloaded while Rilievo worked: nothing was "
+                                       "added (run it again)")
+        gone = self._request.gone()
+        if gone:
+            return self._stop(context, f"Rilievo: {gone}")
         # The engine reports no fraction: the bar creeps towards the end while it works.
         context.window_manager.progress_update(int(100 * (1.0 - 1.0 / (1.0 + job.elapsed()))))
         if not job.done:
@@ -243,10 +264,22 @@ class EngineOperator:
             return {"CANCELLED"}
         try:
             self.apply(context, self._request, job.result)
-        except (ValueError, RuntimeError) as error:
+        except ENGINE_ERRORS as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         return {"FINISHED"}
+
+    def cancel(self, context):
+        """Blender ends the modal run itself (an undo, a file load, a closed window): stop the worker."""
+        self._job.stop()
+        self._finish(context)
+
+    def _stop(self, context, message):
+        """Ends the run early: the worker stops at the engine's next stage boundary, nothing is applied."""
+        self._job.stop()
+        self._finish(context)
+        self.report({"WARNING"}, message)
+        return {"CANCELLED"}
 
     def _finish(self, context):
         window_manager = context.window_manager
@@ -259,7 +292,7 @@ class EngineOperator:
         if request.solver is not None:
             obj["rilievo_solver"] = uuid.uuid4().hex
             LIVE_SOLVERS[obj["rilievo_solver"]] = KeptSolver(request.solver, request.params)
-        obj["rilievo_source"] = request.source.name
+        obj["rilievo_source"] = request.source_name
         obj["rilievo_params"] = core.stored(request.params)
         figures = store_report(context, obj, result["report"])
         self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
@@ -288,7 +321,7 @@ def printable_properties(cls):
 
 
 def relief_object(context, request, positions, result, stage):
-    name = f"{request.source.name}_relief"
+    name = f"{request.source_name}_relief"
     mesh = bridge.new_mesh(name, positions, request.triangles)
     obj = bpy.data.objects.new(name, mesh)
     bridge.relief_collection(context.scene).objects.link(obj)
@@ -366,7 +399,7 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         params.update(view=stored["view"], up=stored["up"])
         request = Request(source, vertices, triangles, params)
         request.handles = bridge.read_groups(relief)
-        request.relief = relief
+        request.relief_name = relief.name
         kept = LIVE_SOLVERS.pop(relief.get("rilievo_solver"), None)
         if kept is not None and core.stored(kept.params) == core.stored(params):
             request.solver = kept.solver
@@ -375,7 +408,7 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         return request
 
     def apply(self, context, request, result):
-        relief = request.relief
+        relief = bpy.data.objects[request.relief_name]
         editing = relief.mode == "EDIT"
         if editing:
             bpy.ops.object.mode_set(mode="OBJECT")
@@ -395,8 +428,9 @@ class PrintRequest(Request):
         self.print_params = print_params
         self.export_path = export_path
 
-    def run(self):
-        made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params)
+    def run(self, progress=None, cancel=None):
+        made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params,
+                                     progress=progress, cancel=cancel)
         if self.export_path:  # before anything enters the scene: a failed export changes nothing
             engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
         return made
@@ -418,11 +452,11 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
         if not print_params["base_mm"] > 0.0:
             raise ValueError("a printable solid needs a base plate: set Base above 0 mm")
         export_path = bpy.path.abspath(settings.export_path) if settings.export_path else ""
-        return PrintRequest(request.source, request.vertices, request.triangles, request.params, print_params,
+        return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
                             export_path)
 
     def apply(self, context, request, result):
-        name = f"{request.source.name}_printable"
+        name = f"{request.source_name}_printable"
         obj = bpy.data.objects.new(name, bridge.new_mesh(name, result["solid_vertices"], result["solid_faces"]))
         obj.location = context.scene.cursor.location
         bridge.relief_collection(context.scene).objects.link(obj)
@@ -431,7 +465,7 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
         obj.select_set(True)
         context.view_layer.objects.active = obj
         printed = result["report"]["print"]
-        obj["rilievo_source"] = request.source.name
+        obj["rilievo_source"] = request.source_name
         obj["rilievo_stage"] = "printable"
         obj["rilievo_print"] = core.stored(printed)
         store_report(context, obj, result["report"])

@@ -283,6 +283,30 @@ def _(args):
     expect_refused(bpy.ops.rilievo.make_relief, "no camera")
 
 
+def out_of_memory_check_runs_here():
+    """The check needs allocations that can be made to fail: the ctest entry preloads a library
+    for that into the bpy module's Python, but Debian's Blender 3.4 allocates with jemalloc."""
+    if "large_allocations_fail" in os.environ.get("LD_PRELOAD", ""):
+        return True
+    print("NOTE memory that runs out: checked in the bpy module's run, not in this Blender (its jemalloc "
+          "cannot start under the preloaded allocator)")
+    return False
+
+
+@check("memory that runs out: the engine's words in the report, the scene as it was")
+def _(args):
+    if not out_of_memory_check_runs_here():
+        return
+    open_sample(args, "suzanne.blend", "Suzanne")
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=256, ring_count=160)
+    bpy.context.view_layer.update()
+    os.environ["RILIEVO_FAIL_ALLOCATIONS_ABOVE_MB"] = "8"  # as on a machine without the memory
+    try:
+        expect_refused(bpy.ops.rilievo.make_relief, "out of memory while")
+    finally:
+        del os.environ["RILIEVO_FAIL_ALLOCATIONS_ABOVE_MB"]
+
+
 @check("unregister leaves nothing behind")
 def _(args):
     import rilievo
@@ -292,7 +316,8 @@ def _(args):
     assert not hasattr(bpy.types.Scene, "rilievo")
     assert not hasattr(bpy.types, "VIEW3D_PT_rilievo")
     assert not any(hasattr(bpy.types, name) for name in ("RILIEVO_OT_make_relief", "RILIEVO_OT_make_printable"))
-    assert all("rilievo" not in getattr(handler, "__module__", "") for handler in bpy.app.handlers.load_pre)
+    for kind in ("load_pre", "undo_post", "redo_post"):
+        assert all("rilievo" not in getattr(handler, "__module__", "") for handler in getattr(bpy.app.handlers, kind))
     assert not operators.LIVE_SOLVERS, "kept solvers outlived the add-on"
     rilievo.register()
     assert operators.forget_solvers in bpy.app.handlers.load_pre

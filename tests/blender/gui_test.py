@@ -174,7 +174,145 @@ def live_quality_measured():
     else:
         passed(f"Live: the relief at once, its quality figures {waited:.1f} s later (mNA {figures['mna']:.1f}°)")
     bpy.context.scene.rilievo.live = False
-    finish()
+    bpy.app.timers.register(run_ended_early("escape"), first_interval=0.1, persistent=True)  # one reloads the file
+    return None
+
+
+# A running solve can end early: Esc, its source deleted, or the file replaced by another (a
+# file load frees the modal operator). Each stops the worker at its next stage boundary, leaves
+# nothing behind, says so, and prints no traceback (the ctest entry fails on one). Blender refuses
+# an undo while the run is modal (ed.undo's poll fails): Ctrl+Z then changes nothing, and the run
+# ends as it would have.
+EARLY_ENDS = ("escape", "delete", "reload", "undo")
+EXPECTED_REPORT = {"escape": "cancelled, nothing changed", "delete": "was deleted while Rilievo worked",
+                   "reload": None, "undo": "attaching"}
+
+
+def run_ended_early(how):
+    """A timer chain: start a long modal run, end it early by `how`, check what is left."""
+    from rilievo import jobs
+    window, area, region = view3d()
+    step = {"name": "start"}
+
+    def tick():
+        try:
+            return advance()
+        except Exception:
+            traceback.print_exc()
+            fail(f"ending a run early by {how}")
+            finish()
+
+    def advance():
+        nonlocal window, area, region  # a reloaded file brings its own
+        if step["name"] == "start":
+            step["objects"] = sorted(bpy.data.objects.keys())
+            with bpy.context.temp_override(window=window, area=area, region=region):
+                bpy.ops.mesh.primitive_uv_sphere_add(segments=512, ring_count=256, location=(4, 0, 0))
+                step["big"] = bpy.context.active_object.name
+                if how in ("escape", "undo"):
+                    step["objects"].append(step["big"])
+                if how == "undo":
+                    step["objects"].append(step["big"] + "_relief")
+                result = bpy.ops.rilievo.make_relief("INVOKE_DEFAULT")
+            if result != {"RUNNING_MODAL"}:
+                fail(f"{how}: the run did not start modal ({result})")
+                return next_test()
+            step.update(name="running", started=time.monotonic())
+            return 0.05
+        if step["name"] == "running":
+            job = next(iter(jobs.RUNNING), None)
+            if job is None or job.stage is None:
+                if time.monotonic() - step["started"] > 30:
+                    fail(f"{how}: the engine never started a stage")
+                    return next_test()
+                return 0.05
+            step["job"] = job
+            step["ended_at"] = time.monotonic()
+            if how == "escape":
+                for value in ("PRESS", "RELEASE"):
+                    window.event_simulate(type="ESC", value=value)
+            elif how == "delete":
+                bpy.data.objects.remove(bpy.data.objects[step["big"]])
+            elif how == "reload":
+                bpy.ops.wm.open_mainfile(filepath=bpy.data.filepath)
+                window, area, region = view3d()
+                step["objects"] = sorted(bpy.data.objects.keys())
+            else:  # Ctrl+Z over the viewport would take back the sphere's creation
+                x, y = region.x + region.width // 2, region.y + region.height // 2
+                window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+                window.event_simulate(type="LEFT_CTRL", value="PRESS", x=x, y=y)
+                window.event_simulate(type="Z", value="PRESS", x=x, y=y, ctrl=True)
+                window.event_simulate(type="Z", value="RELEASE", x=x, y=y, ctrl=True)
+                window.event_simulate(type="LEFT_CTRL", value="RELEASE", x=x, y=y)
+            step["name"] = "ending"
+            return 0.1
+        job = step["job"]
+        if not job.done:
+            if time.monotonic() - step["ended_at"] > 60:
+                fail(f"{how}: the worker was still running a minute later")
+                return next_test()
+            return 0.1
+        check_early_end(how, job, step)
+        return next_test()
+
+    def next_test():
+        index = EARLY_ENDS.index(how) + 1
+        if index < len(EARLY_ENDS):
+            bpy.app.timers.register(run_ended_early(EARLY_ENDS[index]), first_interval=0.5, persistent=True)
+        else:
+            finish()
+        return None
+
+    return tick
+
+
+def check_early_end(how, job, step):
+    from rilievo import operators
+    problems = []
+    if how == "undo":
+        if job.stopped_at is not None or job.error is not None:
+            problems.append(f"Ctrl+Z stopped the run ({job.error!r})")
+    elif job.stopped_at is None:
+        problems.append("the worker was not told to stop")
+    else:
+        after = [(stage, seconds) for stage, seconds, when in job.events if when > job.stopped_at]
+        # The stage running when it was told finishes; the next one is refused as it starts.
+        if sum(seconds is None for _, seconds in after) > 1 or sum(seconds is not None for _, seconds in after) > 1:
+            problems.append(f"the worker went on after it was told to stop: {after}")
+        if not isinstance(job.error, operators.engine.Cancelled):
+            problems.append(f"the worker ended with {job.error!r}, not cancelled")
+    objects = sorted(bpy.data.objects.keys())
+    if objects != sorted(step["objects"]):
+        problems.append(f"the scene holds {objects}, not {step['objects']}")
+    report = last_report() if EXPECTED_REPORT[how] else "(a new file: no report)"
+    if EXPECTED_REPORT[how] and EXPECTED_REPORT[how] not in report:
+        problems.append(f"the last report is {report!r}")
+    if problems:
+        fail(f"a run ended early by {how}: " + "; ".join(problems))
+    else:
+        stages = [stage for stage, seconds, _ in job.events if seconds is not None]
+        outcome = "ran to its end, its relief added" if how == "undo" else "nothing added"
+        passed(f"a run ended early by {how}: {len(stages)} stages, {outcome}, reported {report!r}")
+
+
+def last_report():
+    """The newest report in Blender's Info log, as the user reads it there: the timeline's area
+    shows the Info log for a moment, its reports are copied, and it goes back."""
+    window, area, _ = view3d()
+    info = next(a for a in window.screen.areas if a.type in ("DOPESHEET_EDITOR", "TIMELINE", "INFO") and a != area)
+    kept = info.type, getattr(info, "ui_type", None)
+    info.type = "INFO"
+    try:
+        region = next(r for r in info.regions if r.type == "WINDOW")
+        with bpy.context.temp_override(window=window, area=info, region=region):
+            bpy.ops.info.select_all(action="SELECT")
+            bpy.ops.info.report_copy()
+        lines = bpy.context.window_manager.clipboard.strip().splitlines()
+        return lines[-1] if lines else ""
+    finally:
+        info.type = kept[0]
+        if kept[1]:
+            info.ui_type = kept[1]
 
 
 def positions(name):
