@@ -14,8 +14,8 @@ cmake --build "$build" -j "$jobs"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-# libomp's idle threads spin for a while after each parallel loop by default: on two cores that
-# shared with the sanitizers' work made the suite several times slower.
+# libomp's idle threads spin after each parallel loop by default, on the cores the sanitized
+# work itself needs; passive threads sleep instead.
 export OMP_WAIT_POLICY=passive
 (cd "$build" && ctest --output-on-failure -j "$jobs" --timeout 900)
 
