@@ -56,7 +56,8 @@ set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 
 if(RILIEVO_BUILD_PYTHON)
   # One thin binding file per area; the module lands inside the add-on package (see addon/).
-  pybind11_add_module(_rilievo python/module.cpp python/convert.cpp python/bind_relief.cpp python/bind_printable.cpp)
+  pybind11_add_module(_rilievo python/module.cpp python/convert.cpp python/bind_relief.cpp python/bind_printable.cpp
+                      python/bind_io.cpp)
   target_link_libraries(_rilievo PRIVATE rilievo_core)
 endif()
 

@@ -7,9 +7,11 @@ namespace py = pybind11;
 
 void bind_relief(py::module_& module);
 void bind_printable(py::module_& module);
+void bind_io(py::module_& module);
 
 PYBIND11_MODULE(_rilievo, module) {
   module.doc() = "Rilievo's relief engine: turn a triangle mesh into a high relief.";
   bind_relief(module);
   bind_printable(module);
+  bind_io(module);
 }

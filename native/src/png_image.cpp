@@ -1,5 +1,7 @@
 #include "png_image.hpp"
 
+#include <rilievo/mesh.hpp>
+
 #include <png.h>
 
 #include <cstdio>
@@ -101,6 +103,60 @@ void write_png_gray16(const std::string& path, int width, int height, const std:
       png_write_row(png, row.data());
     }
   });
+}
+
+GrayImage16 read_png_gray16(const std::string& path) {
+  FILE* file = std::fopen(path.c_str(), "rb");
+  if (!file) throw InputError("cannot open '" + path + "'");
+  png_byte signature[8] = {};
+  const bool is_png = std::fread(signature, 1, 8, file) == 8 && png_sig_cmp(signature, 0, 8) == 0;
+  if (!is_png) {
+    std::fclose(file);
+    throw InputError("'" + path + "' is not a PNG file");
+  }
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  GrayImage16 image;
+  std::string problem = png && info ? "" : "out of memory";
+  std::vector<png_bytep> rows;
+  std::vector<png_byte> data;
+  if (problem.empty() && setjmp(png_jmpbuf(png))) {  // libpng reports errors by longjmp
+    problem = "is damaged";
+  } else if (problem.empty()) {
+    png_init_io(png, file);
+    png_set_sig_bytes(png, 8);
+    png_set_user_limits(png, 1 << 15, 1 << 15);
+    png_read_info(png, info);
+    const int colour = png_get_color_type(png, info);
+    const int depth = png_get_bit_depth(png, info);
+    if (colour != PNG_COLOR_TYPE_GRAY) {
+      problem = "is not a grayscale PNG without alpha";
+    } else {
+      if (depth < 8) png_set_expand_gray_1_2_4_to_8(png);
+      png_set_interlace_handling(png);
+      png_read_update_info(png, info);
+      image.width = static_cast<int>(png_get_image_width(png, info));
+      image.height = static_cast<int>(png_get_image_height(png, info));
+      const size_t stride = png_get_rowbytes(png, info);
+      data.resize(stride * image.height);
+      rows.resize(image.height);
+      for (int y = 0; y < image.height; ++y) rows[y] = data.data() + stride * y;
+      png_read_image(png, rows.data());
+      png_read_end(png, nullptr);
+      image.pixels.resize(static_cast<size_t>(image.width) * image.height);
+      for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+          const png_bytep at = rows[y];
+          image.pixels[static_cast<size_t>(y) * image.width + x] =
+              depth == 16 ? static_cast<std::uint16_t>(at[2 * x] << 8 | at[2 * x + 1])  // big-endian samples
+                          : static_cast<std::uint16_t>(at[x] * 257);  // 8 bits (or fewer) to the full range
+        }
+    }
+  }
+  png_destroy_read_struct(png ? &png : nullptr, info ? &info : nullptr, nullptr);
+  std::fclose(file);
+  if (!problem.empty()) throw InputError("'" + path + "' " + problem);
+  return image;
 }
 
 }  // namespace rilievo

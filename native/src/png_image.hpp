@@ -26,4 +26,12 @@ void write_png(const std::string& path, const Image& image);
 // A 16-bit grayscale PNG from `pixels` (rows top to bottom), written the same way.
 void write_png_gray16(const std::string& path, int width, int height, const std::vector<std::uint16_t>& pixels);
 
+struct GrayImage16 {
+  int width = 0, height = 0;
+  std::vector<std::uint16_t> pixels;  // rows top to bottom
+};
+// A grayscale PNG (16 bits, or fewer scaled to the full 16-bit range), at most 32768 pixels a
+// side. Throws InputError when the file is missing, not a PNG, not grayscale, or damaged.
+GrayImage16 read_png_gray16(const std::string& path);
+
 }  // namespace rilievo

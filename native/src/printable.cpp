@@ -338,4 +338,13 @@ void write_height_map(const std::string& path, const HeightMap& map) {
   write_png_gray16(path, map.width, map.height, map.pixels);
 }
 
+HeightMap read_height_map(const std::string& path) {
+  GrayImage16 image = read_png_gray16(path);
+  HeightMap map;
+  map.width = image.width;
+  map.height = image.height;
+  map.pixels = std::move(image.pixels);
+  return map;
+}
+
 }  // namespace rilievo

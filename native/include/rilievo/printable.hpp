@@ -81,5 +81,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
 
 // Writes the height map as a 16-bit grayscale PNG, atomically. Throws std::runtime_error.
 void write_height_map(const std::string& path, const HeightMap& map);
+// Reads one back (any grayscale PNG; pixel_mm is not stored in it and stays 0). Throws InputError.
+HeightMap read_height_map(const std::string& path);
 
 }  // namespace rilievo
