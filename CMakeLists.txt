@@ -16,6 +16,13 @@ endif()
 option(RILIEVO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RILIEVO_BUILD_PYTHON "Build the Python module and the Blender add-on package" ON)
 option(RILIEVO_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+# The wheel (pyproject.toml, scikit-build-core): only the module and the CLI, installed into the
+# `rilievo` package. They link Debian's shared libraries as every build does (its static archives
+# are built as PIE, not PIC, and cannot go into a module); auditwheel vendors them.
+option(RILIEVO_WHEEL "Build and install the Python package's module and CLI only (scikit-build-core sets it)" OFF)
+if(RILIEVO_WHEEL)
+  set(RILIEVO_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+endif()
 set(RILIEVO_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (use a build directory of its own)")
 
 if(RILIEVO_SANITIZE)
@@ -64,18 +71,20 @@ target_include_directories(rilievo_cholmod INTERFACE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(rilievo_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
 
 if(RILIEVO_BUILD_PYTHON)
-  # Blender 3.4 (Debian) and the bpy 4.5 module both run Python 3.11: build for exactly that.
+  # The module is built for the Python it is given: scripts/build.sh gives Debian's 3.11 (the
+  # Python of Blender 3.4 and 4.2–5.0), scikit-build-core each wheel's own (3.11, 3.13: 5.1+).
   set(PYBIND11_FINDPYTHON ON)
-  find_package(Python 3.11 EXACT QUIET COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.11 QUIET COMPONENTS Interpreter Development.Module)
   if(NOT Python_FOUND)
-    message(FATAL_ERROR "Rilievo's Python module needs Python 3.11 headers: install them with "
+    message(FATAL_ERROR "Rilievo's Python module needs the headers of Python 3.11 or newer: install them with "
                         "`apt-get install python3-dev` (or configure with -DRILIEVO_BUILD_PYTHON=OFF).")
   endif()
+  message(STATUS "The module is for Python ${Python_VERSION} (${Python_EXECUTABLE})")
   rilievo_require(pybind11 pybind11-dev CONFIG)
 endif()
 
 add_subdirectory(native)
-if(RILIEVO_BUILD_PYTHON)
+if(RILIEVO_BUILD_PYTHON AND NOT RILIEVO_WHEEL)
   add_subdirectory(addon)
 endif()
 

@@ -49,17 +49,27 @@ target_link_libraries(rilievo PRIVATE rilievo_core CLI11::CLI11)
 # The CLI sits at the top of the build tree, where the README and scripts look for it.
 set_target_properties(rilievo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
-# Writes a generated sample mesh: how the demo and the benchmark get meshes without shipping any.
-add_executable(rilievo_shapes cli/shapes_main.cpp)
-target_link_libraries(rilievo_shapes PRIVATE rilievo_core CLI11::CLI11)
-set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-
 if(RILIEVO_BUILD_PYTHON)
-  # One thin binding file per area; the module lands inside the add-on package (see addon/).
+  # One thin binding file per area; the module lands inside the add-on package (see addon/), or
+  # in the wheel's `rilievo` package.
   pybind11_add_module(_rilievo python/module.cpp python/convert.cpp python/bind_relief.cpp python/bind_printable.cpp
                       python/bind_io.cpp)
   target_link_libraries(_rilievo PRIVATE rilievo_core)
 endif()
+
+if(RILIEVO_WHEEL)
+  # The wheel (pyproject.toml): the module beside the package's Python files, the CLI inside the
+  # package (`rilievo` on the PATH execs it: python/rilievo/_cli.py). auditwheel vendors what is
+  # left dynamic and points both at it.
+  install(TARGETS _rilievo LIBRARY DESTINATION rilievo)
+  install(TARGETS rilievo RUNTIME DESTINATION rilievo/bin)
+  return()
+endif()
+
+# Writes a generated sample mesh: how the demo and the benchmark get meshes without shipping any.
+add_executable(rilievo_shapes cli/shapes_main.cpp)
+target_link_libraries(rilievo_shapes PRIVATE rilievo_core CLI11::CLI11)
+set_target_properties(rilievo_shapes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # The benchmark (scripts/bench.sh): sees the internal headers to time a bare factor + solve.
 add_executable(rilievo_bench bench/bench_main.cpp)

@@ -1,0 +1,102 @@
+"""Type stubs of the compiled engine module (native/python/*.cpp): keep them in step with it."""
+from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, TypedDict
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Vector3 = Tuple[float, float, float] | Sequence[float]
+HandleInput = Mapping[str, Sequence[int] | NDArray[np.integer[Any]]]
+
+
+class Handles(TypedDict):
+    back: NDArray[np.int32]
+    attaching: NDArray[np.int32]
+    connection: NDArray[np.int32]
+
+
+class Relief(TypedDict):
+    vertices: NDArray[np.float64]   # (n, 3)
+    located: NDArray[np.float64]    # (n, 3): the initial location, before deformation
+    depth: NDArray[np.float64]      # (n,): height above the plane
+    handles: Handles
+    report: dict[str, Any]          # the CLI's JSON report
+
+
+class Printable(Relief):
+    relief: NDArray[np.float64]          # (n, 3) millimetres, relief frame, exact depth
+    solid_vertices: NDArray[np.float64]  # (k, 3)
+    solid_faces: NDArray[np.int32]       # (l, 3)
+    height_map: NDArray[np.uint16]       # rows from the top
+
+
+def make_relief(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    handles: Optional[HandleInput] = None,
+    *,
+    view: Vector3 = ...,
+    up: Optional[Vector3] = ...,
+    alpha: float = ...,
+    beta: Optional[float] = ...,
+    t: float = ...,
+    theta: float = ...,
+    vd: float = ...,
+    grid: int = ...,
+    groups: int = ...,
+    epsilon: Optional[float] = ...,
+    connect: bool = ...,
+    method: str = ...,
+    frame: Literal["relief", "input"] = ...,
+    detail_limit: float = ...,
+    gradient_weight: float = ...,
+    smoothing: int = ...,
+) -> Relief:
+    """Make a relief of a triangle mesh: vertices float64 (n, 3), faces int (m, 3)."""
+
+
+def make_printable(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    handles: Optional[HandleInput] = None,
+    *,
+    depth: Optional[float] = ...,
+    width_mm: Optional[float] = ...,
+    height_mm: Optional[float] = ...,
+    base_mm: Optional[float] = ...,
+    margin_mm: Optional[float] = ...,
+    outline: Literal["rectangle", "silhouette"] = ...,
+    dpi: Optional[float] = ...,
+    samples: Optional[int] = ...,
+    **relief_parameters: Any,
+) -> Printable:
+    """Make a relief ready to print or mill: exact depth, size in mm, a plate, a height map."""
+
+
+class ReliefSolver:
+    """A relief that keeps its factorization: a change of beta re-solves without refactoring."""
+
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike, handles: Optional[HandleInput] = None,
+                 **parameters: Any) -> None: ...
+    def relief(self) -> Relief: ...
+    def resolve_beta(self, beta: Optional[float] = None, measure: bool = True) -> Relief: ...
+    def resolve_alpha(self, alpha: float, beta: Optional[float] = None, measure: bool = True) -> Relief: ...
+    def resolve_handles(self, handles: HandleInput, measure: bool = True) -> Relief: ...
+    def measure_quality(self) -> Relief: ...
+    @property
+    def factorizations(self) -> int: ...
+
+
+def read_mesh(path: str) -> Tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Read a triangle mesh (.obj, .ply, .off, .stl): (vertices (n, 3), faces (m, 3))."""
+
+
+def write_mesh(path: str, vertices: ArrayLike, faces: ArrayLike) -> None:
+    """Write a triangle mesh (.stl binary, .obj, .ply, .off) atomically."""
+
+
+def read_height_map(path: str) -> NDArray[np.uint16]:
+    """Read a grayscale PNG height map: uint16 (rows, columns), rows from the top."""
+
+
+def write_height_map(path: str, pixels: ArrayLike) -> None:
+    """Write a 16-bit grayscale PNG atomically."""
