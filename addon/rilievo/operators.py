@@ -16,11 +16,7 @@ from mathutils import Vector
 from . import bridge, core, jobs
 from .props import RilievoSettings
 
-try:
-    from . import _rilievo as engine
-except ImportError as error:  # reported by every operator instead of breaking registration
-    engine = None
-    ENGINE_ERROR = f"Rilievo's engine module could not be loaded: {error}"
+from .engine import ENGINE_ERROR, engine  # None when missing: every operator reports it
 
 
 class KeptSolver:
