@@ -20,16 +20,6 @@ jobs=${RILIEVO_JOBS:-$(nproc)}
 mkdir -p "$work"
 version=$(sed -n 's/^project(rilievo VERSION \([0-9.]*\).*/\1/p' "$root/CMakeLists.txt")
 
-python313() {
-  if [ -n "${RILIEVO_PYTHON313:-}" ]; then echo "$RILIEVO_PYTHON313"; return; fi
-  if command -v pyenv >/dev/null; then
-    local found
-    found=$(ls -d "$(pyenv root)"/versions/3.13*/bin/python 2>/dev/null | sort -V | tail -1)
-    if [ -n "$found" ]; then echo "$found"; return; fi
-  fi
-  command -v python3.13 || true
-}
-
 # A venv of build tools per Python (Debian's Python refuses a global pip); reused when complete.
 tools() {
   local python=$1 venv=$2
@@ -100,7 +90,7 @@ wheel() {
 }
 
 wheel cp311 /usr/bin/python3 auditwheel patchelf wheel  # its auditwheel repairs both wheels
-py313=$(python313)
+py313=$("$root/scripts/python313.sh")
 if [ -n "$py313" ] && [ -x "$py313" ]; then
   wheel cp313 "$py313"
 else

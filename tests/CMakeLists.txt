@@ -25,10 +25,52 @@ if(RILIEVO_BUILD_PYTHON)
   add_test(NAME Blender34.Addon
            COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE} ${RILIEVO_ADDON_TESTS}
                    --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --samples ${PROJECT_SOURCE_DIR}/blend_samples)
-  add_test(NAME Bpy45.Addon
-           COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
-                   --package ${PROJECT_BINARY_DIR}/addon --samples ${PROJECT_SOURCE_DIR}/blend_samples)
+  # What a user installs, from scripts/package.sh's DIR (scripts/test.sh gives it): the bpy
+  # modules install the extension zip from disk into a clean user folder; without a DIR, the bpy
+  # 4.5 run registers the build tree's package instead.
+  set(RILIEVO_PACKAGE_DIR "" CACHE PATH "scripts/package.sh's output to test (the wheels and the extension)")
+  set(RILIEVO_PYTHON313 "" CACHE FILEPATH "A CPython 3.13 for the cp313 wheel's tests (empty: they skip, saying so)")
+  set(RILIEVO_BPY52_PYTHON "" CACHE FILEPATH "A Python with the bpy 5.2 module (empty: its tests skip, saying so)")
+  set(RILIEVO_EXTENSION ${RILIEVO_PACKAGE_DIR}/rilievo-${PROJECT_VERSION}-linux_x64.zip)
+  set(RILIEVO_SAMPLES --samples ${PROJECT_SOURCE_DIR}/blend_samples)
+  if(RILIEVO_PACKAGE_DIR)
+    add_test(NAME Bpy45.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
+                                      --extension ${RILIEVO_EXTENSION} ${RILIEVO_SAMPLES})
+  else()
+    add_test(NAME Bpy45.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
+                                      --package ${PROJECT_BINARY_DIR}/addon ${RILIEVO_SAMPLES})
+  endif()
   set_tests_properties(Blender34.Addon Bpy45.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+
+  if(RILIEVO_PACKAGE_DIR)
+    set(RILIEVO_PACKAGE_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/package)
+    # A test that cannot run here says why and counts as skipped (exit 77), never passes silently.
+    macro(rilievo_skipped name why)
+      add_test(NAME ${name} COMMAND sh -c "echo 'SKIPPED: ${why}'; exit 77")
+      set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+    endmacro()
+    add_test(NAME Package.Wheel311
+             COMMAND ${RILIEVO_PACKAGE_TESTS}/run_wheel_tests.sh /usr/bin/python3 ${RILIEVO_PACKAGE_DIR} cp311
+                     ${PROJECT_BINARY_DIR}/wheel-test-cp311)
+    add_test(NAME Bpy45.Validate COMMAND ${RILIEVO_PACKAGE_TESTS}/validate_extension.sh ${RILIEVO_BPY_PYTHON} ${RILIEVO_EXTENSION})
+    if(RILIEVO_PYTHON313)
+      add_test(NAME Package.Wheel313
+               COMMAND ${RILIEVO_PACKAGE_TESTS}/run_wheel_tests.sh ${RILIEVO_PYTHON313} ${RILIEVO_PACKAGE_DIR} cp313
+                       ${PROJECT_BINARY_DIR}/wheel-test-cp313)
+    else()
+      rilievo_skipped(Package.Wheel313 "no CPython 3.13 on this machine (scripts/python313.sh found none), so no cp313 wheel")
+    endif()
+    if(RILIEVO_BPY52_PYTHON)
+      add_test(NAME Bpy52.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY52_PYTHON} ${RILIEVO_ADDON_TESTS}
+                                        --extension ${RILIEVO_EXTENSION} ${RILIEVO_SAMPLES})
+      set_tests_properties(Bpy52.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+      add_test(NAME Bpy52.Validate COMMAND ${RILIEVO_PACKAGE_TESTS}/validate_extension.sh ${RILIEVO_BPY52_PYTHON} ${RILIEVO_EXTENSION})
+    else()
+      rilievo_skipped(Bpy52.Addon "no bpy 5.2 venv: it needs a CPython 3.13 (scripts/python313.sh found none)")
+      rilievo_skipped(Bpy52.Validate "no bpy 5.2 venv: it needs a CPython 3.13 (scripts/python313.sh found none)")
+    endif()
+    set_tests_properties(Package.Wheel311 Package.Wheel313 PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+  endif()
 endif()
 
 if(RILIEVO_BUILD_PYTHON)

@@ -1,11 +1,13 @@
 """The add-on in a real Blender, headless: install, enable, make reliefs, edit handles, bad cases.
 
 Blender 3.4:  blender -b --factory-startup --python-exit-code 1 --python tests/blender/addon_tests.py -- --zip ZIP --samples DIR
-bpy module:   python tests/blender/addon_tests.py --package BUILD/addon --samples DIR
+bpy module:   python tests/blender/addon_tests.py --extension rilievo-VERSION-linux_x64.zip --samples DIR
+              (or --package BUILD/addon: the build tree's package, registered directly)
 
 Prints one line per check and closes with 'N passed, M failed'; exits non-zero on a failure.
 """
 import argparse
+import importlib
 import json
 import os
 import sys
@@ -17,6 +19,7 @@ import bpy
 import numpy as np
 
 RESULTS = []
+ADDON = "rilievo"  # the add-on's module: an extension's is bl_ext.<repository>.rilievo
 
 
 def check(name):
@@ -31,12 +34,25 @@ def arguments():
     parser = argparse.ArgumentParser()
     parser.add_argument("--zip", help="install this add-on zip into a clean user folder")
     parser.add_argument("--package", help="register the package found in this folder (bpy module)")
+    parser.add_argument("--extension", help="install this extension zip from disk into the clean user folder (4.2+)")
     parser.add_argument("--samples", required=True)
     return parser.parse_args(argv)
 
 
+def addon(submodule=""):
+    return importlib.import_module(ADDON + (f".{submodule}" if submodule else ""))
+
+
 def install(args):
-    if args.zip:
+    global ADDON
+    if args.extension:
+        # As Install from Disk… does it, into the user repository of the clean user folder
+        # (the test runner points BLENDER_USER_EXTENSIONS at a fresh directory).
+        assert bpy.ops.extensions.package_install_files(
+            filepath=os.path.abspath(args.extension), repo="user_default", enable_on_install=True) == {"FINISHED"}
+        ADDON = "bl_ext.user_default.rilievo"
+        assert ADDON in bpy.context.preferences.addons, "the extension is installed but not enabled"
+    elif args.zip:
         # A clean user folder: the test runner points BLENDER_USER_SCRIPTS at a fresh directory.
         bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
         bpy.ops.preferences.addon_enable(module="rilievo")
@@ -165,7 +181,7 @@ def _(args):
     # in the background, so the test calls it once the delay has passed).
     assert not json.loads(relief["rilievo_report"])["quality"]["measured"]
     assert json.loads(bpy.context.scene.rilievo.last_summary)["mna"] is None
-    from rilievo import operators
+    operators = addon("operators")
     assert bpy.app.timers.is_registered(operators.measure_live_quality)
     assert operators.measure_live_quality() > 0.0, "measured before the slider rested"
     time.sleep(operators.QUALITY_DELAY)
@@ -285,8 +301,8 @@ def _(args):
 
 @check("unregister leaves nothing behind")
 def _(args):
-    import rilievo
-    from rilievo import operators
+    rilievo = addon()
+    operators = addon("operators")
     operators.LIVE_SOLVERS["left over"] = None
     rilievo.unregister()
     assert not hasattr(bpy.types.Scene, "rilievo")
@@ -298,9 +314,32 @@ def _(args):
     assert operators.forget_solvers in bpy.app.handlers.load_pre
 
 
+def extension_checks(args):
+    """With --extension: where Blender put the engine, and what it loads (all inside the user folder)."""
+    if not args.extension:
+        return
+
+    @check("the extension's engine is the wheel Blender installed, and loads nothing from outside the extension")
+    def _(args):
+        engine = addon("engine")
+        assert engine.engine is not None, engine.ENGINE_ERROR
+        root = os.path.realpath(bpy.utils.user_resource("EXTENSIONS"))
+        module = os.path.realpath(engine.engine.__file__)
+        assert module.startswith(root + os.sep), f"the engine {module} is not inside {root}"
+        site = os.path.dirname(os.path.dirname(module))
+        folders = [os.path.join(root, "user_default", "rilievo"), os.path.dirname(module)]
+        folders += [os.path.join(site, name) for name in os.listdir(site) if name.startswith("rilievo.libs")]
+        sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "package"))
+        import elf_deps
+        files, problems, text = elf_deps.describe(folders)
+        print(f"the engine: {module}\n{text}")
+        assert len(files) >= 2 and not problems, text
+
+
 def main():
     args = arguments()
     install(args)
+    extension_checks(args)
     passed = failed = 0
     for name, test in RESULTS:
         try:

@@ -10,14 +10,16 @@ if ! command -v "$program" >/dev/null 2>&1; then
   exit 1
 fi
 user=$(mktemp -d)
-trap 'rm -rf "$user"' EXIT
-export BLENDER_USER_SCRIPTS=$user/scripts BLENDER_USER_CONFIG=$user/config BLENDER_USER_DATAFILES=$user/datafiles
+trap 'rm -rf "$user"' EXIT  # so no exec below: the trap cleans up after the run
+# Blender 4.2+ keeps extensions (and the wheels they bring) in BLENDER_USER_EXTENSIONS.
+export BLENDER_USER_SCRIPTS=$user/scripts BLENDER_USER_CONFIG=$user/config BLENDER_USER_DATAFILES=$user/datafiles \
+  BLENDER_USER_EXTENSIONS=$user/extensions
 case $mode in
   # Debian's Blender embeds the system Python 3.11; a pyenv Python first on PATH (as on these
   # machines) would hand it another interpreter's library path, without python3-numpy.
   blender) program=$(command -v "$program")
-           exec env -u PYENV_VERSION -u PYENV_DIR PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+           env -u PYENV_VERSION -u PYENV_DIR PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
              "$program" -b --factory-startup --python-exit-code 1 --python "$script" -- "$@" ;;
-  bpy) exec "$program" "$script" "$@" ;;
+  bpy) "$program" "$script" "$@" ;;
   *) echo "run_headless: unknown mode $mode" >&2; exit 2 ;;
 esac

@@ -1,7 +1,8 @@
 """The _rilievo module's contract: NumPy in and out, the CLI's errors as ValueError, the kept
 factorization, and the GIL released while the engine works.
 
-RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python
+RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python   (the build tree's module)
+python -m pytest tests/python                                          (an installed wheel's)
 """
 import os
 import sys
@@ -10,8 +11,11 @@ import threading
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.environ["RILIEVO_MODULE_DIR"])
-import _rilievo  # noqa: E402
+if os.environ.get("RILIEVO_MODULE_DIR"):
+    sys.path.insert(0, os.environ["RILIEVO_MODULE_DIR"])
+    import _rilievo  # noqa: E402
+else:
+    from rilievo import _rilievo  # noqa: E402
 
 
 def bumps(cells=40):

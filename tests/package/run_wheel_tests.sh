@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The wheel's tests (test_wheel.py, tests/python) in a fresh venv of the wheel's Python with only the wheel, its
+# NumPy and pytest installed.
+#   run_wheel_tests.sh PYTHON DIST_DIR TAG VENV     e.g. /usr/bin/python3 build/dist cp311 build/wheel-test-cp311
+set -euo pipefail
+python=$1 dist=$2 tag=$3 venv=$4
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+wheel=$(ls "$dist"/rilievo-*-"$tag"-"$tag"-manylinux*.whl 2>/dev/null | head -1 || true)
+[ -n "$wheel" ] || { echo "run_wheel_tests: no $tag wheel in $dist: scripts/package.sh makes it" >&2; exit 1; }
+rm -rf "$venv"
+"$python" -m venv "$venv"
+venv=$(cd "$venv" && pwd)
+"$venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest 2>&1 | grep -v "^WARNING: Location" || true
+"$venv/bin/python" -c "import rilievo" || { echo "run_wheel_tests: $wheel did not install" >&2; exit 1; }
+echo "run_wheel_tests: $(basename "$wheel") in $venv ($("$venv/bin/python" --version))"
+unset RILIEVO_MODULE_DIR  # the installed module, never a build tree's
+cd "$venv"  # nothing of the source tree on the path; the venv's commands on the PATH, as activated
+export PATH=$venv/bin:$PATH
+# This package's own tests, and the module's contract (tests/python) on the installed module.
+exec "$venv/bin/python" -m pytest -q -p no:cacheprovider "$here/test_wheel.py" "$here/../python/test_module.py"

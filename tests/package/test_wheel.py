@@ -1,0 +1,122 @@
+"""The `rilievo` wheel as a user has it: installed alone (with NumPy, and pytest to run this) in a
+fresh venv, nothing of the build tree on the path.
+
+tests/package/run_wheel_tests.sh WHEEL makes the venv and runs this file in it.
+"""
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+
+import numpy as np
+import pytest
+
+import rilievo
+
+sys.path.insert(0, os.path.dirname(__file__))
+import elf_deps  # noqa: E402
+
+SITE = sysconfig.get_paths()["purelib"]
+
+
+def bumps(cells=30):
+    """A bumpy height field over a flat back, as one closed-ish triangle mesh."""
+    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1))
+    z = 0.3 * np.exp(-4 * (x ** 2 + y ** 2)) + 0.05 * np.sin(6 * x) * np.cos(5 * y)
+    top = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    vertices = np.vstack([top, top * [1, 1, 0] - [0, 0, 0.2]])
+    n = top.shape[0]
+    faces = []
+    for j in range(cells):
+        for i in range(cells):
+            a = j * (cells + 1) + i
+            b, c, d = a + 1, a + cells + 1, a + cells + 2
+            faces += [(a, b, d), (a, d, c), (n + a, n + d, n + b), (n + a, n + c, n + d)]
+    return vertices, np.array(faces, dtype=np.int64)
+
+
+def test_the_installed_package_is_imported_with_its_api_and_stubs():
+    assert os.path.realpath(rilievo.__file__).startswith(os.path.realpath(SITE)), rilievo.__file__
+    assert rilievo.__version__ != "unknown"
+    for name in ("make_relief", "ReliefSolver", "make_printable", "read_mesh", "write_mesh",
+                 "read_height_map", "write_height_map"):
+        assert name in rilievo.__all__ and getattr(rilievo, name).__doc__, name
+    package = os.path.dirname(rilievo.__file__)
+    assert os.path.isfile(os.path.join(package, "py.typed"))
+    assert os.path.isfile(os.path.join(package, "_rilievo.pyi"))
+
+
+def test_a_relief_a_resolve_and_a_printable_solid(tmp_path):
+    vertices, faces = bumps()
+    relief = rilievo.make_relief(vertices, faces, alpha=0.5)
+    assert relief["vertices"].shape == vertices.shape and relief["report"]["params"]["alpha"] == 0.5
+    solver = rilievo.ReliefSolver(vertices, faces)
+    handles = {name: ids.tolist() for name, ids in solver.relief()["handles"].items()}
+    handles["attaching"] = handles["attaching"][1:]
+    edited = solver.resolve_handles(handles)
+    assert edited["handles"]["attaching"].tolist() == handles["attaching"]
+    made = rilievo.make_printable(vertices, faces, width_mm=40.0, depth=3.0, base_mm=2.0, samples=48)
+    assert len(made["solid_faces"]) > 0 and made["height_map"].dtype == np.uint16
+
+
+def test_meshes_and_height_maps_round_trip(tmp_path):
+    vertices, faces = bumps(12)
+    for suffix in ("obj", "ply", "off", "stl"):
+        path = str(tmp_path / f"mesh.{suffix}")
+        rilievo.write_mesh(path, vertices, faces)
+        read_vertices, read_faces = rilievo.read_mesh(path)
+        assert read_faces.dtype == np.int32 and read_vertices.dtype == np.float64
+        if suffix != "stl":  # STL keeps no shared vertices
+            assert np.array_equal(read_faces, faces) and np.allclose(read_vertices, vertices, atol=1e-6)
+        else:
+            assert len(read_faces) == len(faces)
+    pixels = (np.arange(37 * 23, dtype=np.uint32) * 2851 % 65536).astype(np.uint16).reshape(23, 37)
+    rilievo.write_height_map(str(tmp_path / "map.png"), pixels)
+    back = rilievo.read_height_map(str(tmp_path / "map.png"))
+    assert back.dtype == np.uint16 and np.array_equal(back, pixels)
+
+
+def test_bad_input_raises_value_error(tmp_path):
+    vertices, faces = bumps(8)
+    with pytest.raises(ValueError, match=r"alpha must be in \(0, 1\]"):
+        rilievo.make_relief(vertices, faces, alpha=2.0)
+    with pytest.raises(ValueError, match="does not exist"):
+        rilievo.make_relief(vertices, faces + len(vertices))
+    with pytest.raises(ValueError):
+        rilievo.read_mesh(str(tmp_path / "missing.obj"))
+    (tmp_path / "not.png").write_bytes(b"not a png at all")
+    with pytest.raises(ValueError, match="not a PNG"):
+        rilievo.read_height_map(str(tmp_path / "not.png"))
+    with pytest.raises(ValueError, match="cannot open"):
+        rilievo.read_height_map(str(tmp_path / "missing.png"))
+
+
+def test_the_rilievo_command_runs_on_a_generated_mesh(tmp_path):
+    command = shutil.which("rilievo")  # run_wheel_tests.sh puts the venv first on the PATH, as activating it does
+    assert command and os.path.dirname(command) == os.path.dirname(sys.executable), command
+    assert subprocess.run([command, "--help"], capture_output=True, text=True).returncode == 0
+    vertices, faces = bumps(20)
+    rilievo.write_mesh(str(tmp_path / "in.obj"), vertices, faces)
+    run = subprocess.run([command, str(tmp_path / "in.obj"), str(tmp_path / "out.obj"), "--alpha", "0.5",
+                          "--report", str(tmp_path / "report.json"), "--solid", str(tmp_path / "solid.stl"),
+                          "--width-mm", "40", "--base-mm", "2"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out_vertices, out_faces = rilievo.read_mesh(str(tmp_path / "out.obj"))
+    assert out_vertices.shape == vertices.shape and np.array_equal(out_faces, faces)
+    assert (tmp_path / "solid.stl").stat().st_size > 84 and (tmp_path / "report.json").stat().st_size > 0
+    bad = subprocess.run([command, str(tmp_path / "missing.obj"), str(tmp_path / "x.obj")],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and bad.stderr
+    module = subprocess.run([sys.executable, "-m", "rilievo", "--help"], capture_output=True, text=True)
+    assert module.returncode == 0 and "INPUT" in module.stdout + module.stderr
+
+
+def test_what_the_wheel_installed_loads_nothing_from_outside_it():
+    package = os.path.dirname(os.path.realpath(rilievo.__file__))
+    folders = [package] + [os.path.join(SITE, name) for name in os.listdir(SITE) if name.startswith("rilievo.libs")]
+    files, problems, text = elf_deps.describe(folders)
+    print(text)
+    assert any(os.path.basename(f).startswith("_rilievo") for f in files)
+    assert any(f.endswith(os.path.join("bin", "rilievo")) for f in files)
+    assert not problems, text
