@@ -3,6 +3,7 @@
 #   rilievo-VERSION-cp311-cp311-manylinux_*.whl   pip install, Blender 4.2–5.0 (Python 3.11)
 #   rilievo-VERSION-cp313-cp313-manylinux_*.whl   pip install, Blender 5.1+ (Python 3.13)
 #   rilievo-VERSION-linux_x64.zip                  the Blender extension, carrying both wheels
+#   rilievo_addon-VERSION-legacy-linux_x64.zip     the legacy add-on zip: the cp311 module inside
 # Each wheel is built by scikit-build-core from the one CMake build (pyproject.toml), then made
 # self-contained by auditwheel; Blender's own extension tool (from the bpy package) builds and
 # validates the extension. Scratch work goes to BUILD/package (RILIEVO_BUILD_DIR, default build/).
@@ -98,6 +99,18 @@ else
        "the extension carries the cp311 wheel only (Blender 4.2–5.0)"
 fi
 
+# The legacy add-on zip (Preferences > Add-ons > Install…, for Blender 3.4–4.1 on Python 3.11):
+# the add-on's sources with the cp311 wheel's module and its vendored libraries in libs/.
+legacy=$work/legacy
+rm -rf "$legacy" && mkdir -p "$legacy/rilievo/libs" "$legacy/wheel"
+(cd "$legacy/wheel" && "$work/tools-cp311/bin/python" -m zipfile -e "$(ls "$out"/rilievo-"$version"-cp311-*manylinux*.whl)" .)
+cp "$root"/addon/rilievo/*.py "$root/addon/rilievo/blender_manifest.toml" "$legacy/rilievo/"
+cp "$legacy"/wheel/rilievo/_rilievo.*.so "$legacy/rilievo/"
+cp "$legacy"/wheel/rilievo.libs/* "$legacy/rilievo/libs/"
+"$work/tools-cp311/bin/patchelf" --set-rpath '$ORIGIN/libs' "$legacy"/rilievo/_rilievo.*.so
+rm -f "$out/rilievo_addon-$version-legacy-linux_x64.zip"
+(cd "$legacy" && "$work/tools-cp311/bin/python" -m zipfile -c "$out/rilievo_addon-$version-legacy-linux_x64.zip" rilievo)
+
 # The extension: the add-on's sources and the wheels, the manifest naming them. Blender's
 # extension tool comes with the bpy module (the same venv scripts/test.sh uses).
 "$root/scripts/bpy_venv.sh" "$build/venv" >/dev/null
@@ -114,4 +127,4 @@ grep -q '^wheels = \[' "$stage/blender_manifest.toml" || { echo "package: no whe
 rm -f "$out/rilievo-$version-linux_x64.zip"
 "$build/venv/bin/python" "$blender_ext" build --source-dir "$stage" --output-dir "$out" --split-platforms
 "$build/venv/bin/python" "$blender_ext" validate "$out/rilievo-$version-linux_x64.zip"
-echo "package: $(cd "$out" && ls -s --block-size=K rilievo-"$version"*)"
+echo "package: in $out:"; (cd "$out" && ls -s --block-size=K rilievo*-"$version"-*)

@@ -22,21 +22,22 @@ if(RILIEVO_BUILD_PYTHON)
       "A Python with the bpy 4.5 module (scripts/test.sh makes this venv)")
   set(RILIEVO_HEADLESS ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_headless.sh)
   set(RILIEVO_ADDON_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/blender/addon_tests.py)
-  add_test(NAME Blender34.Addon
-           COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE} ${RILIEVO_ADDON_TESTS}
-                   --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --samples ${PROJECT_SOURCE_DIR}/blend_samples)
-  # What a user installs, from scripts/package.sh's DIR (scripts/test.sh gives it): the bpy
-  # modules install the extension zip from disk into a clean user folder; without a DIR, the bpy
-  # 4.5 run registers the build tree's package instead.
+  # What a user installs, from scripts/package.sh's DIR (scripts/test.sh gives it): Blender 3.4
+  # installs the self-contained legacy zip, the bpy modules the extension zip from disk, each into a
+  # clean user folder; without a DIR, the build tree's zip and package (Debian's libraries).
   set(RILIEVO_PACKAGE_DIR "" CACHE PATH "scripts/package.sh's output to test (the wheels and the extension)")
   set(RILIEVO_PYTHON313 "" CACHE FILEPATH "A CPython 3.13 for the cp313 wheel's tests (empty: they skip, saying so)")
   set(RILIEVO_BPY52_PYTHON "" CACHE FILEPATH "A Python with the bpy 5.2 module (empty: its tests skip, saying so)")
   set(RILIEVO_EXTENSION ${RILIEVO_PACKAGE_DIR}/rilievo-${PROJECT_VERSION}-linux_x64.zip)
   set(RILIEVO_SAMPLES --samples ${PROJECT_SOURCE_DIR}/blend_samples)
   if(RILIEVO_PACKAGE_DIR)
+    add_test(NAME Blender34.Addon COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE} ${RILIEVO_ADDON_TESTS}
+             --zip ${RILIEVO_PACKAGE_DIR}/rilievo_addon-${PROJECT_VERSION}-legacy-linux_x64.zip --self-contained ${RILIEVO_SAMPLES})
     add_test(NAME Bpy45.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
-                                      --extension ${RILIEVO_EXTENSION} ${RILIEVO_SAMPLES})
+                                      --extension ${RILIEVO_EXTENSION} --self-contained ${RILIEVO_SAMPLES})
   else()
+    add_test(NAME Blender34.Addon COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE} ${RILIEVO_ADDON_TESTS}
+                                          --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip ${RILIEVO_SAMPLES})
     add_test(NAME Bpy45.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${RILIEVO_ADDON_TESTS}
                                       --package ${PROJECT_BINARY_DIR}/addon ${RILIEVO_SAMPLES})
   endif()
@@ -62,7 +63,7 @@ if(RILIEVO_BUILD_PYTHON)
     endif()
     if(RILIEVO_BPY52_PYTHON)
       add_test(NAME Bpy52.Addon COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY52_PYTHON} ${RILIEVO_ADDON_TESTS}
-                                        --extension ${RILIEVO_EXTENSION} ${RILIEVO_SAMPLES})
+                                        --extension ${RILIEVO_EXTENSION} --self-contained ${RILIEVO_SAMPLES})
       set_tests_properties(Bpy52.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
       add_test(NAME Bpy52.Validate COMMAND ${RILIEVO_PACKAGE_TESTS}/validate_extension.sh ${RILIEVO_BPY52_PYTHON} ${RILIEVO_EXTENSION})
     else()

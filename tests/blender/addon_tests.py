@@ -35,6 +35,8 @@ def arguments():
     parser.add_argument("--zip", help="install this add-on zip into a clean user folder")
     parser.add_argument("--package", help="register the package found in this folder (bpy module)")
     parser.add_argument("--extension", help="install this extension zip from disk into the clean user folder (4.2+)")
+    parser.add_argument("--self-contained", action="store_true",
+                        help="check that the installed engine loads nothing from outside the user folder")
     parser.add_argument("--samples", required=True)
     return parser.parse_args(argv)
 
@@ -314,21 +316,25 @@ def _(args):
     assert operators.forget_solvers in bpy.app.handlers.load_pre
 
 
-def extension_checks(args):
-    """With --extension: where Blender put the engine, and what it loads (all inside the user folder)."""
-    if not args.extension:
+def self_contained_checks(args):
+    """With --self-contained: where the engine was installed, and what it loads (all inside the user folder)."""
+    if not args.self_contained:
         return
 
-    @check("the extension's engine is the wheel Blender installed, and loads nothing from outside the extension")
+    @check("the installed engine (the extension's wheel, or the legacy zip's module) loads nothing from outside it")
     def _(args):
         engine = addon("engine")
         assert engine.engine is not None, engine.ENGINE_ERROR
-        root = os.path.realpath(bpy.utils.user_resource("EXTENSIONS"))
         module = os.path.realpath(engine.engine.__file__)
+        if args.extension:  # the wheel, in Blender's site-packages for extensions
+            root = os.path.realpath(bpy.utils.user_resource("EXTENSIONS"))
+            site = os.path.dirname(os.path.dirname(module))
+            folders = [os.path.join(root, "user_default", "rilievo"), os.path.dirname(module)]
+            folders += [os.path.join(site, name) for name in os.listdir(site) if name.startswith("rilievo.libs")]
+        else:  # inside the add-on's folder
+            root = os.path.realpath(bpy.utils.user_resource("SCRIPTS"))
+            folders = [os.path.dirname(module)]
         assert module.startswith(root + os.sep), f"the engine {module} is not inside {root}"
-        site = os.path.dirname(os.path.dirname(module))
-        folders = [os.path.join(root, "user_default", "rilievo"), os.path.dirname(module)]
-        folders += [os.path.join(site, name) for name in os.listdir(site) if name.startswith("rilievo.libs")]
         sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "package"))
         import elf_deps
         files, problems, text = elf_deps.describe(folders)
@@ -339,7 +345,7 @@ def extension_checks(args):
 def main():
     args = arguments()
     install(args)
-    extension_checks(args)
+    self_contained_checks(args)
     passed = failed = 0
     for name, test in RESULTS:
         try:
