@@ -21,16 +21,17 @@ jobs=${RILIEVO_JOBS:-$(nproc)}
 mkdir -p "$work"
 version=$(sed -n 's/^project(rilievo VERSION \([0-9.]*\).*/\1/p' "$root/CMakeLists.txt")
 
-# A venv of build tools per Python (Debian's Python refuses a global pip); reused when complete.
+# A venv of build tools per Python (Debian's Python refuses a global pip); reused when complete
+# (extra requirements are checked by name).
 tools() {
   local python=$1 venv=$2
   shift 2
   if [ -x "$venv/bin/python" ] && "$venv/bin/python" -c "import scikit_build_core, pybind11, build" 2>/dev/null &&
-     { [ $# -eq 0 ] || [ "$("$venv/bin/python" -m pip show "$@" 2>/dev/null | grep -c '^Name:')" -eq $# ]; }; then
+     { [ $# -eq 0 ] || [ "$("$venv/bin/python" -m pip show "${@%%[=<>]*}" 2>/dev/null | grep -c '^Name:')" -eq $# ]; }; then
     return
   fi
   "$python" -m venv --clear "$venv"
-  "$venv/bin/pip" install --quiet --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=2.13" build "$@"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "scikit-build-core==1.2.*" "pybind11==3.1.*" "build==1.*" "$@"
 }
 
 # The compiles of the core are the same for both wheels and for scripts/build.sh's build:
@@ -90,7 +91,8 @@ wheel() {
   echo "package: $(basename "$repaired"): $(du -k "$repaired" | cut -f1) KiB"
 }
 
-wheel cp311 /usr/bin/python3 auditwheel patchelf wheel  # its auditwheel repairs both wheels
+# The versions these scripts were made with; pyproject.toml's build-system asks for less.
+wheel cp311 /usr/bin/python3 "auditwheel==6.8.*" "patchelf==0.19.*" "wheel==0.48.*"  # its auditwheel repairs both wheels
 py313=$("$root/scripts/python313.sh")
 if [ -n "$py313" ] && [ -x "$py313" ]; then
   wheel cp313 "$py313"
@@ -122,7 +124,8 @@ mkdir -p "$stage/wheels"
 cp "$root"/addon/rilievo/*.py "$stage/"
 cp "$out"/rilievo-"$version"-cp3*-*manylinux*.whl "$stage/wheels/"
 wheels=$(cd "$stage" && ls wheels/*.whl | sed 's|.*|"./&"|' | paste -sd, | sed 's/,/, /g')
-sed "s|^platforms = .*|&\nwheels = [$wheels]|" "$root/addon/rilievo/blender_manifest.toml" > "$stage/blender_manifest.toml"
+sed "s|^# scripts/package.sh adds the engine's wheels here.*|wheels = [$wheels]|" "$root/addon/rilievo/blender_manifest.toml" \
+  > "$stage/blender_manifest.toml"
 grep -q '^wheels = \[' "$stage/blender_manifest.toml" || { echo "package: no wheels line in the manifest" >&2; exit 1; }
 rm -f "$out/rilievo-$version-linux_x64.zip"
 "$build/venv/bin/python" "$blender_ext" build --source-dir "$stage" --output-dir "$out" --split-platforms
