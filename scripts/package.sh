@@ -31,7 +31,9 @@ tools() {
     return
   fi
   "$python" -m venv --clear "$venv"
-  "$venv/bin/pip" install --quiet --disable-pip-version-check "scikit-build-core==1.2.*" "pybind11==3.1.*" "build==1.*" "$@"
+  # (this machine's pip configuration names local indexes that may be absent: not worth a line each)
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "scikit-build-core==1.2.*" "pybind11==3.1.*" "build==1.*" "$@" \
+    2>&1 | sed '/^WARNING: Location .* is ignored/d'
 }
 
 # The compiles of the core are the same for both wheels and for scripts/build.sh's build:

@@ -10,7 +10,7 @@ wheel=$(ls "$dist"/rilievo-*-"$tag"-"$tag"-manylinux*.whl 2>/dev/null | head -1 
 rm -rf "$venv"
 "$python" -m venv "$venv"
 venv=$(cd "$venv" && pwd)
-"$venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest 2>&1 | grep -v "^WARNING: Location" || true
+"$venv/bin/pip" install --quiet --disable-pip-version-check "$wheel" pytest 2>&1 | sed '/^WARNING: Location .* is ignored/d'
 "$venv/bin/python" -c "import rilievo" || { echo "run_wheel_tests: $wheel did not install" >&2; exit 1; }
 echo "run_wheel_tests: $(basename "$wheel") in $venv ($("$venv/bin/python" --version))"
 unset RILIEVO_MODULE_DIR  # the installed module, never a build tree's
