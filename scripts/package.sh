@@ -90,6 +90,10 @@ wheel() {
   repaired=$(ls "$out"/rilievo-"$version"-"$tag"-*manylinux*.whl)
   vendor_zlib "$repaired"
   PATH=$work/tools-cp311/bin:$PATH auditwheel show "$repaired" | tee "$work/auditwheel-show-$tag.txt"
+  if grep -q "external shared libraries" "$work/auditwheel-show-$tag.txt"; then
+    echo "package: auditwheel still finds external libraries in $(basename "$repaired")" >&2
+    exit 1
+  fi
   echo "package: $(basename "$repaired"): $(du -k "$repaired" | cut -f1) KiB"
 }
 
