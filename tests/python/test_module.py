@@ -1,7 +1,8 @@
 """The _rilievo module's contract: NumPy in and out, the CLI's errors as ValueError, the kept
 factorization, and the GIL released while the engine works.
 
-RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python
+RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python   (the build tree's module)
+python -m pytest tests/python                                          (an installed wheel's)
 """
 import os
 import re
@@ -11,8 +12,11 @@ import threading
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.environ["RILIEVO_MODULE_DIR"])
-import _rilievo  # noqa: E402
+if os.environ.get("RILIEVO_MODULE_DIR"):
+    sys.path.insert(0, os.environ["RILIEVO_MODULE_DIR"])
+    import _rilievo  # noqa: E402
+else:
+    from rilievo import _rilievo  # noqa: E402
 
 
 def bumps(cells=40):
@@ -237,12 +241,12 @@ def test_an_exception_in_progress_stops_the_run_and_is_raised():
 def test_memory_that_runs_out_is_a_memory_error_naming_the_stage(tmp_path):
     # In a process where every allocation above 8 MB fails, as on a machine without the memory.
     script = tmp_path / "run.py"
+    assert "RILIEVO_LARGE_ALLOCATIONS_FAIL" in os.environ, "the ctest entry names the library that fails allocations"
     script.write_text(
         "import os, sys\n"
-        f"sys.path.insert(0, {os.environ['RILIEVO_MODULE_DIR']!r})\n"
         f"sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
-        "import _rilievo, test_module\n"
-        "vertices, faces = test_module.bumps(140)\n"
+        "from test_module import _rilievo, bumps\n"  # the same module as this test's
+        "vertices, faces = bumps(140)\n"
         "os.environ['RILIEVO_FAIL_ALLOCATIONS_ABOVE_MB'] = '8'\n"
         "try:\n"
         "    _rilievo.make_relief(vertices, faces)\n"
