@@ -1,10 +1,14 @@
 # The core: a static library with no Python and no Blender in it.
 add_library(rilievo_core STATIC
+  src/active_set.cpp
   src/attach.cpp
+  src/attachment_system.cpp
   src/back_handles.cpp
   src/cholmod_factor.cpp
+  src/constraints.cpp
   src/enhance.cpp
   src/errors.cpp
+  src/factorization_cache.cpp
   src/frame.cpp
   src/hygiene.cpp
   src/handles_io.cpp
@@ -21,11 +25,13 @@ add_library(rilievo_core STATIC
   src/printable.cpp
   src/quality.cpp
   src/raster.cpp
+  src/reference_solve.cpp
   src/resources.cpp
   src/report.cpp
   src/shapes.cpp
   src/solver.cpp
   src/stage.cpp
+  src/surface.cpp
   src/targets.cpp
   src/topology.cpp
   src/voxel_grid.cpp

@@ -5,6 +5,7 @@
 #include "frame.hpp"
 #include "operators.hpp"
 #include "png_image.hpp"
+#include "attachment_system.hpp"
 #include "solver.hpp"
 #include "weld.hpp"
 

@@ -87,4 +87,25 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
   return depths;
 }
 
+Enhancer::Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params)
+    : surface_(surface), face_sign_(face_sign), params_(params) {}
+
+Eigen::VectorXd Enhancer::divergence(const Vertices& compressed, double alpha, double beta) {
+  const Faces& faces = surface_.faces();
+  const int passes = params_.smoothing_iterations;
+  Eigen::VectorXd limit;
+  if (params_.detail_limit > 0.0) {
+    if (!model_detail_)
+      model_detail_ = detail_angles(vertex_normals(surface_.normalized, faces, face_sign_), surface_.adjacency, passes);
+    limit = params_.detail_limit * *model_detail_;
+  }
+  if (!compressed_ || compressed_->alpha != alpha) {
+    Vertices normals = vertex_normals(compressed, faces, face_sign_);
+    Vertices smoothed = smoothed_normals(normals, surface_.adjacency, passes);
+    compressed_ = Compressed{alpha, std::move(normals), std::move(smoothed)};
+  }
+  const Vertices enhanced = enhanced_normals(compressed_->normals, compressed_->smoothed, beta, limit);
+  return corner_divergence(surface_.normalized, faces, target_corner_depths(compressed, faces, enhanced, face_sign_));
+}
+
 }  // namespace rilievo

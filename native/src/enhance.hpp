@@ -5,10 +5,12 @@
 // normalized sum of its vertices' enhanced normals, and its corner depths become the target
 // depth differences (the target gradient g) of the solve.
 #include "operators.hpp"
+#include "surface.hpp"
 #include "topology.hpp"
 
 #include <rilievo/mesh.hpp>
 
+#include <optional>
 #include <vector>
 
 namespace rilievo {
@@ -29,5 +31,29 @@ Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, dou
 // Target corner depths of every face after rotating it onto its target normal.
 FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
                                  const Vertices& enhanced, const std::vector<double>& face_sign);
+
+// The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
+// detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's
+// alone), so that a change of β redoes only the rotation.
+class Enhancer {
+ public:
+  // `surface` and `face_sign` (surface.hpp) must outlive it.
+  Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params);
+
+  // The target divergence div g for the located surface `compressed` at `alpha`, its detail
+  // enhanced by `beta`.
+  Eigen::VectorXd divergence(const Vertices& compressed, double alpha, double beta);
+
+ private:
+  const Surface& surface_;
+  const std::vector<double>& face_sign_;
+  EnhanceParams params_;
+  std::optional<Eigen::VectorXd> model_detail_;  // computed when first needed
+  struct Compressed {
+    double alpha = 0.0;
+    Vertices normals, smoothed;  // n and n° at that α
+  };
+  std::optional<Compressed> compressed_;
+};
 
 }  // namespace rilievo

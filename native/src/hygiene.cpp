@@ -1,5 +1,7 @@
 #include "hygiene.hpp"
 
+#include "topology.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -10,21 +12,6 @@
 #include <unordered_map>
 
 namespace rilievo {
-
-namespace {
-
-// Disjoint sets over 0..n−1.
-struct Sets {
-  std::vector<int> parent;
-  explicit Sets(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int root(int k) {
-    while (parent[k] != k) k = parent[k] = parent[parent[k]];
-    return k;
-  }
-  void join(int a, int b) { parent[root(a)] = root(b); }
-};
-
-}  // namespace
 
 MeshHygiene inspect_mesh(const Mesh& input, const Mesh& welded) {
   MeshHygiene hygiene;
@@ -67,7 +54,7 @@ MeshHygiene inspect_mesh(const Mesh& input, const Mesh& welded) {
       ++use.faces;
       use.forward += a < b;
     }
-  Sets loops(static_cast<size_t>(v.rows()));
+  DisjointSets loops(static_cast<int>(v.rows()));
   std::vector<bool> on_boundary(static_cast<size_t>(v.rows()), false);
   for (const auto& [key, use] : edges) {
     if (use.faces > 2) ++hygiene.non_manifold_edges;
@@ -89,7 +76,7 @@ MeshHygiene inspect_mesh(const Mesh& input, const Mesh& welded) {
   for (Eigen::Index w = 0; w < v.rows(); ++w) {
     const std::vector<int>& ring = around[w];
     if (ring.size() < 2) continue;
-    Sets fans(ring.size());
+    DisjointSets fans(static_cast<int>(ring.size()));
     std::unordered_map<int, int> first_with;  // other corner -> first face of the ring that has it
     for (size_t i = 0; i < ring.size(); ++i)
       for (int k = 0; k < 3; ++k) {

@@ -9,6 +9,7 @@
 #include "png_image.hpp"
 #include "raster.hpp"
 #include "stage.hpp"
+#include "topology.hpp"
 
 #include <rilievo/printable.hpp>
 
@@ -196,25 +197,17 @@ std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& 
     }
   }
   // One solid: the plate must be one piece.
-  std::vector<int> piece(cell.size(), -1);
-  int pieces = 0;
-  for (size_t start = 0; start < cell.size(); ++start) {
-    if (!cell[start] || piece[start] >= 0) continue;
-    std::vector<size_t> stack{start};
-    piece[start] = pieces;
-    while (!stack.empty()) {
-      const size_t c = stack.back();
-      stack.pop_back();
-      const int i = static_cast<int>(c % cx), j = static_cast<int>(c / cx);
-      for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-        const int a = i + di, b = j + dj;
-        if (a < 0 || b < 0 || a >= cx || b >= cy) continue;
-        const size_t n = static_cast<size_t>(b) * cx + a;
-        if (cell[n] && piece[n] < 0) piece[n] = pieces, stack.push_back(n);
-      }
+  DisjointSets joined(static_cast<int>(cell.size()));
+  for (int j = 0; j < cy; ++j)
+    for (int i = 0; i < cx; ++i) {
+      const int c = j * cx + i;
+      if (!cell[c]) continue;
+      if (i + 1 < cx && cell[c + 1]) joined.join(c, c + 1);
+      if (j + 1 < cy && cell[c + cx]) joined.join(c, c + cx);
     }
-    ++pieces;
-  }
+  int pieces = 0;
+  for (int c = 0; c < static_cast<int>(cell.size()); ++c)
+    if (cell[c] && joined.root(c) == c) ++pieces;
   require(pieces > 0, "nothing of the relief is above the plane: there is no plate to build");
   require(pieces == 1, "the silhouette outline falls into " + std::to_string(pieces) +
                            " pieces: raise the margin or use the rectangle outline");

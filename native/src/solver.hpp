@@ -3,7 +3,6 @@
 // factored once by CHOLMOD and re-solved for any right-hand side and fixed values.
 #include "cholmod_factor.hpp"
 #include "operators.hpp"
-#include "topology.hpp"
 
 #include <Eigen/LU>
 
@@ -74,18 +73,5 @@ class ConstrainedSystem {
 // One-off: analyses, factors and solves (tests, benchmark).
 Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<int>& fixed,
                                   const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values);
-
-// The lower triangle of the pattern of a system on a mesh with this adjacency: for each vertex
-// on an edge, its neighbours and itself (rings = 1: the stiffness matrix), or its neighbours,
-// theirs and itself (rings = 2: the bi-Laplacian). An ordering needs nothing more, so the
-// system's analysis can start before any of its values is computed.
-LowerPattern ring_pattern(const Adjacency& adjacency, int rings);
-
-// The bi-Laplacian of the paper's eq. 3.7 with L = M⁻¹K, minimizing ‖L·d − M⁻¹·div g‖ in the
-// mass norm, plus λ times the first-order energy ‖∇d − g‖²:
-// (K·M⁻¹·K + λ·K) · d = K·M⁻¹ · div g + λ · div g.
-SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight);
-Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,
-                                const Eigen::VectorXd& divergence, double gradient_weight);
 
 }  // namespace rilievo

@@ -39,56 +39,45 @@ Adjacency vertex_adjacency(int vertex_count, const Faces& faces) {
   return adjacency;
 }
 
-PartLabels label_parts(const Adjacency& adjacency) {
-  const int n = static_cast<int>(adjacency.offsets.size()) - 1;
+DisjointSets::DisjointSets(int n) : parent_(static_cast<size_t>(n)) { std::iota(parent_.begin(), parent_.end(), 0); }
+
+int DisjointSets::root(int k) {
+  while (parent_[k] != k) k = parent_[k] = parent_[parent_[k]];
+  return k;
+}
+
+void DisjointSets::join(int a, int b) {
+  const int ra = root(a), rb = root(b);
+  if (ra != rb) parent_[std::max(ra, rb)] = std::min(ra, rb);
+}
+
+namespace {
+
+// Labels the sets that hold a member, in the order of their smallest member.
+PartLabels labels_of(DisjointSets& sets, const std::vector<bool>& member) {
   PartLabels labels;
-  labels.part.assign(n, -1);
-  std::vector<int> stack;
-  for (int seed = 0; seed < n; ++seed) {
-    if (labels.part[seed] >= 0 || adjacency.degree(seed) == 0) continue;
-    const int id = labels.count++;
-    labels.part[seed] = id;
-    stack.push_back(seed);
-    while (!stack.empty()) {
-      const int v = stack.back();
-      stack.pop_back();
-      for (const int* w = adjacency.begin(v); w != adjacency.end(v); ++w) {
-        if (labels.part[*w] < 0) {
-          labels.part[*w] = id;
-          stack.push_back(*w);
-        }
-      }
-    }
+  labels.part.assign(member.size(), -1);
+  for (int v = 0; v < static_cast<int>(member.size()); ++v) {
+    if (!member[v]) continue;
+    const int r = sets.root(v);
+    labels.part[v] = r == v ? labels.count++ : labels.part[r];
   }
   return labels;
 }
 
+}  // namespace
+
 PartLabels label_parts(int vertex_count, const Faces& faces) {
-  std::vector<int> parent(static_cast<size_t>(vertex_count));
-  std::iota(parent.begin(), parent.end(), 0);
-  const auto root = [&](int v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
+  DisjointSets sets(vertex_count);
   std::vector<bool> on_edge(static_cast<size_t>(vertex_count), false);
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = faces(f, k), b = faces(f, (k + 1) % 3);
       if (a == b) continue;
       on_edge[a] = on_edge[b] = true;
-      const int ra = root(a), rb = root(b);
-      // The smaller index becomes the root, so a part's label follows its first vertex, as the
-      // flood fill's does.
-      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      sets.join(a, b);
     }
-  PartLabels labels;
-  labels.part.assign(static_cast<size_t>(vertex_count), -1);
-  for (int v = 0; v < vertex_count; ++v) {
-    if (!on_edge[v]) continue;
-    const int r = root(v);
-    labels.part[v] = r == v ? labels.count++ : labels.part[r];
-  }
-  return labels;
+  return labels_of(sets, on_edge);
 }
 
 }  // namespace rilievo

@@ -19,15 +19,27 @@ struct Adjacency {
 
 Adjacency vertex_adjacency(int vertex_count, const Faces& faces);
 
-// Labels 0..count-1 by flood fill over edges. Vertices on no edge (unreferenced ones) belong
-// to no part: their label is −1 and they are not counted.
+// Disjoint sets over 0..n−1 (union by the smaller index, path halving): the one component
+// labelling every stage uses.
+class DisjointSets {
+ public:
+  explicit DisjointSets(int n);
+  int root(int k);
+  // Joins the sets of a and b; the smaller root becomes the root of both, so a set's root is its
+  // smallest member.
+  void join(int a, int b);
+
+ private:
+  std::vector<int> parent_;
+};
+
+// Labels 0..count-1 of the connected parts, in the order of their first vertex. Vertices on no
+// edge (unreferenced ones) belong to no part: their label is −1 and they are not counted.
 struct PartLabels {
   std::vector<int> part;
   int count = 0;
 };
 
-PartLabels label_parts(const Adjacency& adjacency);
-// The same labels, from the faces alone (no adjacency needed).
 PartLabels label_parts(int vertex_count, const Faces& faces);
 
 }  // namespace rilievo

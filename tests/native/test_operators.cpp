@@ -46,7 +46,7 @@ Mesh flipped(Mesh mesh) {
 }
 
 std::vector<double> signs_of(const Mesh& mesh) {
-  const PartLabels parts = label_parts(vertex_adjacency(static_cast<int>(mesh.vertices.rows()), mesh.faces));
+  const PartLabels parts = label_parts(static_cast<int>(mesh.vertices.rows()), mesh.faces);
   return outward_face_signs(mesh.vertices, mesh.faces, parts.part, parts.count);
 }
 

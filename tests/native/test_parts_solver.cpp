@@ -3,6 +3,7 @@
 #include "cholmod_factor.hpp"
 #include "operators.hpp"
 #include "parts.hpp"
+#include "attachment_system.hpp"
 #include "solver.hpp"
 #include "topology.hpp"
 
@@ -23,7 +24,7 @@ namespace rilievo {
 namespace {
 
 PartLabels parts_of(const Mesh& mesh) {
-  return label_parts(vertex_adjacency(static_cast<int>(mesh.vertices.rows()), mesh.faces));
+  return label_parts(static_cast<int>(mesh.vertices.rows()), mesh.faces);
 }
 
 // Every vertex within epsilon of a vertex of another part, by brute force.

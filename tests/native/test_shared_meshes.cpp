@@ -1,6 +1,7 @@
 // The real meshes of ../shared/meshes, through the command line, each seen from its front.
 // They are not part of the repository: when the folder is absent these tests skip and say so.
 #include <rilievo/mesh_io.hpp>
+#include <rilievo/relief.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -89,6 +90,30 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedSinglePart, ::testing::ValuesIn(single_pa
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return name;
                          });
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+TEST(SharedReference, GuardRoundsOnAKeptFactorizationAgreeWithTheReferenceBackend) {
+  // igea's run pins front-visible vertices in two rounds, each a Schur update of the first
+  // round's factorization by sparse forward solves: the reference factors each afresh.
+  const fs::path input = shared_meshes() / "igea.ply";
+  if (!fs::exists(input)) GTEST_SKIP() << "shared meshes absent: " << input << " not found, test skipped";
+  const Mesh mesh = read_mesh(input.string());
+  ReliefParams params;
+  params.frame.view = Eigen::Vector3d(0, 0, -1);
+  const ReliefSolver fast(mesh, params);
+  params.solve.backend = SolveBackend::Reference;
+  const Relief reference = make_relief(mesh, params);
+  ASSERT_GT(fast.relief().guard_rounds, 0);
+  EXPECT_LT(fast.factorizations(), 1 + fast.relief().guard_rounds) << "a round factored again: no update was tested";
+  EXPECT_EQ(fast.relief().guards, reference.guards);
+  EXPECT_LT((fast.relief().depth - reference.depth).cwiseAbs().maxCoeff(),
+            1e-8 * (1.0 + reference.depth.cwiseAbs().maxCoeff()));
+}
 
 }  // namespace
 }  // namespace rilievo

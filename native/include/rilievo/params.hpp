@@ -51,6 +51,11 @@ struct EnhanceParams {
 
 enum class Method { Paper, Compress, Laplacian, AttachOnly };
 
+// How the constrained solves are done: on kept factorizations with Schur updates and sparse
+// forward solves (fast), or each factored afresh by Eigen's CHOLMOD wrapper (reference: the plain
+// path the fast one is tested against, and a way to switch it off).
+enum class SolveBackend { Fast, Reference };
+
 // Stage 7: attachment solve [3.4].
 struct SolveParams {
   int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane
@@ -62,6 +67,7 @@ struct SolveParams {
   // A mesh whose estimated peak memory (resources.hpp) exceeds this is refused before any work;
   // 0 is the memory available when the run starts.
   double memory_limit_bytes = 0.0;
+  SolveBackend backend = SolveBackend::Fast;
 };
 
 enum class OutputFrame { Relief, Input };

@@ -1,0 +1,40 @@
+#pragma once
+// What a handle set holds fixed in the attachment solve: the back handles' harmonic targets and
+// the attaching points on the plane [paper 3.2], the connection handles' interpolated movements
+// [3.3], an anchor for each piece no handle reaches, and the vertices on no face where the
+// location put them. Nothing the viewer sees is sent behind the plane, not even by a target.
+#include "locate.hpp"
+#include "surface.hpp"
+
+#include <rilievo/handles.hpp>
+#include <rilievo/relief.hpp>
+
+#include <utility>
+#include <vector>
+
+namespace rilievo {
+
+struct Constraints {
+  std::vector<int> vertices;  // ascending: the handles in use, the anchors, the vertices on no face
+  Eigen::VectorXd depths;     // their target depths, in the same order
+  std::vector<int> anchors;   // per piece without a handle, the vertex that fixes its depth
+};
+
+// `handles` and `pairs` (the connection pairs, parts.hpp) in surface vertices; `compressed` the
+// located surface. The attach-only baseline holds the attaching points alone.
+Constraints handle_constraints(const Vertices& compressed, const HandleSets& handles, const SurfaceFacts& facts,
+                               const std::vector<std::pair<int, int>>& pairs, const Visibility& visibility,
+                               Method method);
+
+// Per part of the input: attached when it has a back handle or attaching point of its own,
+// connected when its piece of the welded surface is held through connection handles or shared
+// vertices, fallback when only an anchor holds that piece.
+PartSummary summarize_parts(const HandleSets& handles, const Constraints& constraints, const SurfaceFacts& facts,
+                            Method method);
+
+// An artist's sets, in input vertices, as surface vertices: in range (InputError naming the first
+// that is not), each vertex in one set only (attaching before back before connection, the order
+// in which a vertex's target is most specific).
+HandleSets surface_handles(const HandleSets& given, const Surface& surface, int input_vertices);
+
+}  // namespace rilievo
