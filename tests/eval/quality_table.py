@@ -5,7 +5,11 @@ Drives the rilievo CLI (one process per run, reports read back as JSON) and writ
 table with the paper's Table 1 as reference rows, then checks what the method must show
 against the baselines. Standard library only.
 
-    tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out table.md
+    tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out docs/quality.md
+
+Into a file with a quality-table:begin and a quality-table:end comment line (docs/quality.md),
+the table replaces what is between them and the prose around it stays; any other file gets the
+table alone.
 """
 import argparse
 import concurrent.futures
@@ -26,6 +30,7 @@ PAPER_ROWS = [
     ("paper, Table 1: [1] Fig. 15(d)", 0.5, 25.10, 25.32),
     ("paper, Table 1: ours Fig. 15(e)", 0.35, 22.29, 26.04),
 ]
+BEGIN, END = "<!-- quality-table:begin -->", "<!-- quality-table:end -->"
 GENERATED = {"figure": ([0, 0, -1], "multi_part"), "skeleton": ([0, 0, -1], "multi_part"),
              "blob": ([0, 0, -1], "single_part")}
 
@@ -111,6 +116,22 @@ def checks(meshes, results):
     return passed, failed
 
 
+def write_table(path, markdown):
+    """The table between the file's markers when it has them, else the whole file."""
+    try:
+        with open(path, encoding="utf-8") as file:
+            text = file.read()
+    except FileNotFoundError:
+        text = ""
+    begin, end = text.find(BEGIN), text.find(END)
+    if begin >= 0 or end >= 0:
+        if text.count(BEGIN) != 1 or text.count(END) != 1 or end < begin:
+            raise SystemExit(f"quality_table: {path} needs one {BEGIN} line and, after it, one {END} line")
+        markdown = text[:begin + len(BEGIN)] + "\n\n" + markdown + "\n" + text[end:]
+    with open(path, "w", encoding="utf-8") as file:
+        file.write(markdown)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cli", required=True, help="the rilievo executable")
@@ -118,7 +139,9 @@ def main():
     parser.add_argument("--meshes", default=os.path.join(HERE, "..", "..", "..", "shared", "meshes"))
     parser.add_argument("--views", default=os.path.join(HERE, "..", "data", "shared_views.json"))
     parser.add_argument("--only", nargs="*", help="mesh file names to keep")
-    parser.add_argument("--out", help="write the Markdown here (default: stdout)")
+    parser.add_argument("--no-shared", action="store_true", help="the generated samples only (a quick run)")
+    parser.add_argument("--out", help="write the Markdown here, between the markers when the file has "
+                                      "them (docs/quality.md; default: stdout)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--strict", action="store_true", help="exit 1 when a check loses")
     args = parser.parse_args()
@@ -132,7 +155,9 @@ def main():
                 path = os.path.join(workdir, shape + ".obj")
                 subprocess.run([args.shapes, shape, path, "--subdivisions", "3"], check=True, capture_output=True)
                 meshes.append((shape + " (generated)", path, view, kind))
-        if os.path.isdir(args.meshes):
+        if args.no_shared:
+            pass  # the generated samples alone
+        elif os.path.isdir(args.meshes):
             for kind in ("single_part", "multi_part"):
                 for file_name, view in views[kind].items():
                     if args.only and file_name not in args.only:
@@ -151,8 +176,7 @@ def main():
     passed, failed = checks(meshes, results)
     markdown += "\n" + "\n".join(f"- {line}" for line in passed + failed) + "\n"
     if args.out:
-        with open(args.out, "w") as file:
-            file.write(markdown)
+        write_table(args.out, markdown)
     else:
         sys.stdout.write(markdown)
     print(f"quality_table: {len(passed)} checks passed, {len(failed)} lose", file=sys.stderr)
