@@ -116,3 +116,9 @@ if(RILIEVO_BUILD_PYTHON)
   set_tests_properties(Python.Module PROPERTIES TIMEOUT 300
                        ENVIRONMENT "RILIEVO_MODULE_DIR=${PROJECT_BINARY_DIR}/addon/rilievo;RILIEVO_LARGE_ALLOCATIONS_FAIL=$<TARGET_FILE:rilievo_large_allocations_fail>")
 endif()
+
+# The docs stay true: every path the architecture page's picture names, and every relative link in
+# README.md and docs/, exists. Plain Python, nothing built.
+add_test(NAME Docs.ArchitectureAndLinks
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_architecture.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(Docs.ArchitectureAndLinks PROPERTIES TIMEOUT 60)
