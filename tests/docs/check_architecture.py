@@ -13,13 +13,17 @@ import os
 import re
 import sys
 
+sys.dont_write_bytecode = True  # nothing written into the source tree
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "eval"))
+import quality_table  # noqa: E402  (the markers it writes between)
+
 FENCE = re.compile(r"^\s*(```|~~~)")
 PATH = re.compile(r"^[\w.\-/]+$")
 LINK = re.compile(r"!?\[(?:[^\[\]]|\[[^\[\]]*\])*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 HEADING = re.compile(r"^(#{1,6})\s+(.*?)\s*#*\s*$")
 SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 # Regions a script rewrites: (file, begin, end).
-MARKERS = [("docs/quality.md", "<!-- quality-table:begin -->", "<!-- quality-table:end -->"),
+MARKERS = [("docs/quality.md", quality_table.BEGIN, quality_table.END),
            ("docs/cli.md", "<!-- parameters:begin -->", "<!-- parameters:end -->")]
 
 
