@@ -1,7 +1,7 @@
 // The meshes people actually have, through the command line: one row per kind of bad input,
-// each what the README's reliability table says Rilievo does with it. A refusal is one line,
-// exit 2 (1 when the computation itself fails) and no file; a repair or a tolerance makes a
-// relief whose report counts what was found.
+// each what the bad-input table of docs/reliability.md says Rilievo does with it. A refusal is
+// one line, exit 2 (1 when the computation itself fails) and no file; a repair or a tolerance
+// makes a relief whose report counts what was found.
 #include "cli_run.hpp"
 
 #include <rilievo/mesh_io.hpp>
