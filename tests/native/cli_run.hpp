@@ -4,12 +4,24 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 
 namespace rilievo::testing {
+
+// A fresh folder of this test process's own under the test temporary folder: suites run side by
+// side on one machine (two checkouts, or the sanitizer build beside the main one) never share one.
+inline std::filesystem::path scratch_folder(const std::string& name) {
+  const std::filesystem::path folder =
+      std::filesystem::path(::testing::TempDir()) / ("rilievo_" + std::to_string(getpid()) + "_" + name);
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  return folder;
+}
 
 struct CliRun {
   int exit_code = -1;

@@ -430,9 +430,7 @@ class BadInputs : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(BadInputs, AreHandledAsTheReliabilityTableSays) {
   const BadInput& row = GetParam();
-  const fs::path folder = fs::path(::testing::TempDir()) / ("rilievo_bad_" + row.name);
-  fs::remove_all(folder);
-  fs::create_directories(folder);
+  const fs::path folder = testing::scratch_folder("bad_" + row.name);
   const std::string extra = row.make(folder);
   const fs::path out = folder / "out.obj", report = folder / "report.json", log = folder / "log.txt";
   const testing::CliRun run = testing::run_cli(
@@ -467,9 +465,7 @@ TEST(Hygiene, RepeatedCornersFromArraysAreCountedAndLeftOut) {
 }
 
 TEST(DryRun, PrintsWhatTheRunWouldNeedAndWritesNothing) {
-  const fs::path folder = fs::path(::testing::TempDir()) / "rilievo_dry_run";
-  fs::remove_all(folder);
-  fs::create_directories(folder);
+  const fs::path folder = testing::scratch_folder("dry_run");
   write(folder / "sphere.obj", obj_of(shapes::icosphere(3)));
   const std::string out = (folder / "out.obj").string(), printed = (folder / "printed.json").string();
   const testing::CliRun run =

@@ -24,9 +24,7 @@ class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    folder_ = fs::path(::testing::TempDir()) / (std::string("rilievo_cli_") + info->name());
-    fs::remove_all(folder_);
-    fs::create_directories(folder_);
+    folder_ = testing::scratch_folder(std::string("cli_") + info->name());
     write_mesh_atomic(path("skeleton.obj"), shapes::skeleton(2));
   }
   void TearDown() override { fs::remove_all(folder_); }

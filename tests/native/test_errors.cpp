@@ -94,9 +94,7 @@ TEST(OutOfMemory, TheCliNamesTheStageAndWritesNothing) {
 #ifdef RILIEVO_ADDRESS_SANITIZER
   GTEST_SKIP() << "AddressSanitizer's allocator aborts where malloc would fail; the main suite runs this";
 #endif
-  const fs::path folder = fs::path(::testing::TempDir()) / "rilievo_out_of_memory";
-  fs::remove_all(folder);
-  fs::create_directories(folder);
+  const fs::path folder = testing::scratch_folder("out_of_memory");
   write_mesh_atomic((folder / "blob.obj").string(), shapes::blob_with_vertices(40000));
   const fs::path out = folder / "out.obj", report = folder / "report.json";
   // Every allocation above 8 MB fails, as on a machine without the memory the solve needs.

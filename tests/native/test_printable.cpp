@@ -158,7 +158,7 @@ TEST(Printable, HeightMapReadsBackWithItsPeakAndPlane) {
   print.margin_mm = 4.0;
   print.dpi = 100.0;
   const Printable made = make_printable(mesh, along_minus_z(), print);
-  const auto path = std::filesystem::temp_directory_path() / "rilievo_test_height_map.png";
+  const auto path = testing::scratch_folder("height_map") / "map.png";
   write_height_map(path.string(), made.height_map);
   const Gray16 image = read_gray16(path.string());
   std::filesystem::remove(path);
@@ -215,15 +215,13 @@ TEST(Printable, BadCombinationsAreRefused) {
 // The CLI's exit code, its message in *message.
 int run_cli(const std::string& arguments, std::string* message) {
   const testing::CliRun run =
-      testing::run_cli(arguments, std::filesystem::temp_directory_path() / "rilievo_printable_cli.txt");
+      testing::run_cli(arguments, testing::scratch_folder("printable_cli_log") / "log.txt");
   *message = run.stderr_text;
   return run.exit_code;
 }
 
 TEST(Printable, CommandLineWritesASolidSTLThatReadsBackClosed) {
-  const auto folder = std::filesystem::temp_directory_path() / "rilievo_printable_cli";
-  std::filesystem::remove_all(folder);
-  std::filesystem::create_directories(folder);
+  const auto folder = testing::scratch_folder("printable_cli");
   const std::string input = (folder / "figure.obj").string();
   write_mesh_atomic(input, shapes::figure(3));
   const std::string out = (folder / "relief.obj").string(), solid = (folder / "solid.stl").string(),

@@ -1,5 +1,7 @@
 // The real meshes of ../shared/meshes, through the command line, each seen from its front.
 // They are not part of the repository: when the folder is absent these tests skip and say so.
+#include "cli_run.hpp"
+
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/relief.hpp>
 
@@ -43,8 +45,7 @@ TEST_P(SharedSinglePart, FrontReliefKeepsTheInvariants) {
   const fs::path input = shared_meshes() / mesh.file;
   if (!fs::exists(input)) GTEST_SKIP() << "shared meshes absent: " << input << " not found, test skipped";
 
-  const fs::path folder = fs::path(::testing::TempDir()) / (std::string("rilievo_shared_") + mesh.file);
-  fs::create_directories(folder);
+  const fs::path folder = testing::scratch_folder(std::string("shared_") + mesh.file);
   const fs::path output = folder / "relief.obj", report_path = folder / "report.json";
   const std::string command = std::string(RILIEVO_CLI) + " " + input.string() + " " + output.string() +
                               " --quiet --report " + report_path.string() + " --view " +
