@@ -16,6 +16,7 @@ add_library(rilievo_core STATIC
   src/mesh.cpp
   src/mesh_checks.cpp
   src/mesh_io.cpp
+  src/parameters.cpp
   src/params.cpp
   src/operators.cpp
   src/parts.cpp

@@ -111,6 +111,14 @@ if(RILIEVO_BUILD_PYTHON AND RILIEVO_SANITIZE MATCHES "thread")
 endif()
 
 if(RILIEVO_BUILD_PYTHON)
+  # docs/cli.md's parameter reference is the table's (scripts/parameter_reference.py writes it).
+  add_test(NAME Docs.ParameterReference
+           COMMAND ${RILIEVO_BPY_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/parameter_reference.py --check
+                   ${PROJECT_SOURCE_DIR}/docs/cli.md)
+  set_tests_properties(Docs.ParameterReference PROPERTIES ENVIRONMENT "RILIEVO_MODULE_DIR=${PROJECT_BINARY_DIR}/addon/rilievo")
+endif()
+
+if(RILIEVO_BUILD_PYTHON)
   # The module's contract, with pytest from the same venv, on Debian's Python 3.11.
   add_test(NAME Python.Module COMMAND ${RILIEVO_BPY_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.Module PROPERTIES TIMEOUT 300

@@ -12,12 +12,12 @@ bl_info = {
 
 import bpy
 
-from . import jobs, operators, props, ui
+from . import jobs, live, operators, props, ui
 
 CLASSES = props.CLASSES + operators.CLASSES + ui.CLASSES
 # What each handler list calls: a loaded file lets the kept solvers go, and an undo, redo or load
 # makes what running jobs read from the scene stale.
-HANDLERS = (("load_pre", operators.forget_solvers), ("load_pre", jobs.scene_changed),
+HANDLERS = (("load_pre", live.forget_solvers), ("load_pre", jobs.scene_changed),
             ("undo_post", jobs.scene_changed), ("redo_post", jobs.scene_changed))
 
 
@@ -34,9 +34,9 @@ def unregister():
     for kind, handler in HANDLERS:
         if handler in getattr(bpy.app.handlers, kind):
             getattr(bpy.app.handlers, kind).remove(handler)
-    if bpy.app.timers.is_registered(operators.measure_live_quality):
-        bpy.app.timers.unregister(operators.measure_live_quality)
-    operators.forget_solvers()
+    if bpy.app.timers.is_registered(live.measure_live_quality):
+        bpy.app.timers.unregister(live.measure_live_quality)
+    live.forget_solvers()
     del bpy.types.Scene.rilievo
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)

@@ -15,34 +15,43 @@ AXES = {
 }
 
 
-def engine_params(settings):
-    """Keyword parameters for _rilievo from the scene settings (any object with the fields)."""
-    params = {
-        "alpha": settings.alpha,
-        "beta": None if settings.beta_auto else settings.beta,
-        "t": settings.t,
-        "theta": settings.theta,
-        "vd": settings.vd,
-        "grid": settings.grid,
-        "groups": settings.groups,
-        "epsilon": None if settings.epsilon_auto else settings.epsilon,
-        "connect": settings.connect,
-    }
-    return params
+def zero_means_unset(parameter):
+    """A value that must be positive leaves 0 free to mean "not set" in a property."""
+    return bool(parameter["unset"]) and parameter["minimum_open"] and parameter["minimum"] == 0.0
 
 
-def print_params(settings):
-    """make_printable's own keyword parameters from the settings: 0 leaves a size or depth unset."""
-    params = {
-        "base_mm": settings.base_mm,
-        "margin_mm": settings.margin_mm,
-        "outline": settings.outline.lower(),
-        "dpi": settings.dpi,
-    }
-    for name, key in (("depth_mm", "depth"), ("width_mm", "width_mm"), ("height_mm", "height_mm")):
-        if getattr(settings, name) > 0.0:
-            params[key] = getattr(settings, name)
-    return params
+def auto_switch(parameter):
+    """The name of the switch that leaves a parameter unset ("Auto β"), or None where 0 does it or
+    the parameter must always have a value."""
+    if not parameter["unset"] or zero_means_unset(parameter):
+        return None
+    return f"{parameter['property']}_auto"
+
+
+def enum_identifier(choice):
+    """A choice as a Blender enum item: "attach-only" -> "ATTACH_ONLY"."""
+    return choice.upper().replace("-", "_")
+
+
+def engine_value(parameter, settings):
+    """A parameter's value for the engine from the settings (any object with the properties);
+    None leaves it unset."""
+    switch = auto_switch(parameter)
+    if switch and getattr(settings, switch):
+        return None
+    value = getattr(settings, parameter["property"])
+    if zero_means_unset(parameter) and value == 0.0:
+        return None
+    if parameter["kind"] == "choice":
+        return next(choice for choice in parameter["choices"] if enum_identifier(choice) == value)
+    return value
+
+
+def engine_params(settings, table, scope="relief"):
+    """Keyword parameters for the engine from the scene settings: every parameter of `scope` in the
+    engine's table (engine.parameters()) that the panel offers."""
+    return {parameter["name"]: engine_value(parameter, settings)
+            for parameter in table if parameter["scope"] == scope and parameter["for_artists"]}
 
 
 def view_from_rotation(rotation):

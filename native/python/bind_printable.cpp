@@ -9,32 +9,6 @@
 using namespace rilievo;
 using namespace rilievo::python;
 
-namespace {
-
-// Splits the print keywords off; what is left are the relief's.
-PrintParams print_params_from(py::dict& options) {
-  PrintParams p;
-  const auto take = [&](const char* key) -> std::optional<py::object> {
-    if (!options.contains(key)) return std::nullopt;
-    py::object value = options[key];
-    PyDict_DelItemString(options.ptr(), key);
-    if (value.is_none()) return std::nullopt;
-    return value;
-  };
-  if (auto v = take("depth")) p.depth = v->cast<double>();
-  if (auto v = take("width_mm")) p.width_mm = v->cast<double>();
-  if (auto v = take("height_mm")) p.height_mm = v->cast<double>();
-  if (auto v = take("base_mm")) p.base_mm = v->cast<double>();
-  if (auto v = take("margin_mm")) p.margin_mm = v->cast<double>();
-  if (auto v = take("outline")) p.outline = parse_outline(v->cast<std::string>());
-  if (auto v = take("dpi")) p.dpi = v->cast<double>();
-  if (auto v = take("samples")) p.samples = v->cast<int>();
-  validate_print_params(p);
-  return p;
-}
-
-}  // namespace
-
 void bind_printable(py::module_& module) {
   module.def(
       "make_printable",
@@ -42,8 +16,9 @@ void bind_printable(py::module_& module) {
         const Mesh mesh = mesh_from(vertices, faces);
         py::dict relief_options(options);
         const StageObserver observer(relief_options);
-        const PrintParams print = print_params_from(relief_options);
-        const ReliefParams params = params_from(relief_options);
+        const RunParameters run = run_parameters_from(relief_options, true);
+        const ReliefParams& params = run.relief;
+        const PrintParams& print = run.print;
         const std::optional<HandleSets> given = handles_from(handles);
         Printable made;
         run_released(observer,

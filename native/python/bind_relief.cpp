@@ -35,7 +35,7 @@ void bind_relief(py::module_& module) {
       [](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
         const Mesh mesh = mesh_from(vertices, faces);
         const StageObserver observer(options);
-        const ReliefParams params = params_from(options);
+        const ReliefParams params = run_parameters_from(options, false).relief;
         const std::optional<HandleSets> given = handles_from(handles);
         Relief relief;
         run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
@@ -45,14 +45,18 @@ void bind_relief(py::module_& module) {
       R"(Make a relief of a triangle mesh.
 
 vertices: float64 (n, 3); faces: int (m, 3); handles: None, or a dict of vertex-index lists
-('back', 'attaching', 'connection') to use instead of selecting them. Keyword parameters: view,
-up, alpha, beta (None = auto), t, theta, vd, grid, groups, epsilon, connect, method, frame,
-detail_limit, gradient_weight, smoothing; progress (progress(stage, seconds): each stage as it
+('back', 'attaching', 'connection') to use instead of selecting them. Keyword parameters: the
+relief's of parameters() (view, up, alpha, beta, ...; None leaves one unset); progress (progress(stage, seconds): each stage as it
 starts, seconds None, and ends) and cancel (a threading.Event: the run stops at the next stage
 boundary once it is set, raising Cancelled). Returns a dict: vertices (n, 3), located (the initial
 location, before deformation), depth (n,), handles (int32 arrays) and report (the CLI's JSON
 report as a dict). Raises ValueError for bad input, MemoryError when memory runs out,
 RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
+
+  module.def("parameters", &parameters_to_python,
+             "The parameter table: a dict per parameter (name, kind, scope, label, symbol, group, unit, help, "
+             "minimum, maximum, minimum_open, choices, unset, property, for_artists, cli, default, artist_default). "
+             "make_relief takes the relief's as keywords, make_printable the print's too.");
 
   py::class_<ReliefSolver>(module, "ReliefSolver",
                            "A relief that keeps its factorization: a change of beta re-solves without refactoring. Takes "
@@ -61,7 +65,7 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
       .def(py::init([](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
              const Mesh mesh = mesh_from(vertices, faces);
              const StageObserver observer(options);
-             const ReliefParams params = params_from(options);
+             const ReliefParams params = run_parameters_from(options, false).relief;
              const std::optional<HandleSets> given = handles_from(handles);
              std::unique_ptr<ReliefSolver> solver;
              run_released(observer, [&](const ProgressFn& progress) {

@@ -37,39 +37,80 @@ std::optional<HandleSets> handles_from(const py::object& handles) {
   return result;
 }
 
-ReliefParams params_from(const py::dict& options) {
-  ReliefParams p;
+namespace {
+
+// A keyword's value as the parameter's kind takes it; None is unset.
+ParameterValue value_from(const Parameter& parameter, const py::handle& value) {
+  if (value.is_none()) return std::monostate{};
+  try {
+    switch (parameter.kind) {
+      case ParameterKind::Number: return value.cast<double>();
+      case ParameterKind::Integer:
+        if (!py::isinstance<py::int_>(value)) throw py::cast_error();
+        return value.cast<int>();
+      case ParameterKind::Switch: return value.cast<bool>();
+      case ParameterKind::Choice: return value.cast<std::string>();
+      case ParameterKind::Direction: {
+        const auto v = value.cast<std::vector<double>>();
+        if (v.size() != 3) break;
+        return Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+    }
+  } catch (const py::cast_error&) {
+  }
+  const char* expected[] = {"a number", "a whole number", "True or False", "a string", "three numbers"};
+  throw InputError(parameter.name + " must be " + expected[static_cast<int>(parameter.kind)]);
+}
+
+}  // namespace
+
+RunParameters run_parameters_from(const py::dict& options, bool printing) {
+  RunParameters run;
   for (const auto& option : options) {
     const std::string key = option.first.cast<std::string>();
-    const py::handle value = option.second;  // named, not bound: lambdas capture it (clang 14)
-    const auto vector = [&] {
-      const auto v = value.cast<std::vector<double>>();
-      if (v.size() != 3) throw InputError(key + " must have three components");
-      return Eigen::Vector3d(v[0], v[1], v[2]);
-    };
-    if (key == "view") p.frame.view = vector();
-    else if (key == "up") { if (!value.is_none()) p.frame.up = vector(); }
-    else if (key == "alpha") p.locate.alpha = value.cast<double>();
-    else if (key == "beta") { if (!value.is_none()) p.enhance.beta = value.cast<double>(); }
-    else if (key == "t") p.attach.t = value.cast<double>();
-    else if (key == "theta") p.back_handles.theta_deg = value.cast<double>();
-    else if (key == "vd") p.back_handles.vd = value.cast<double>();
-    else if (key == "grid") p.back_handles.grid = value.cast<int>();
-    else if (key == "groups") p.attach.groups = value.cast<int>();
-    else if (key == "epsilon") { if (!value.is_none()) p.connect.epsilon = value.cast<double>(); }
-    else if (key == "connect") p.connect.enabled = value.cast<bool>();
-    else if (key == "method") p.method = parse_method(value.cast<std::string>());
-    else if (key == "frame") {
-      const auto frame = value.cast<std::string>();
-      if (frame != "relief" && frame != "input") throw InputError("frame must be relief or input");
-      p.output_frame = frame == "relief" ? OutputFrame::Relief : OutputFrame::Input;
-    } else if (key == "detail_limit") p.enhance.detail_limit = value.cast<double>();
-    else if (key == "gradient_weight") p.solve.gradient_weight = value.cast<double>();
-    else if (key == "smoothing") p.enhance.smoothing_iterations = value.cast<int>();
-    else throw InputError("unknown parameter '" + key + "'");
+    const Parameter* found = nullptr;
+    for (const Parameter& candidate : parameters())
+      if (candidate.name == key && (printing || candidate.scope == ParameterScope::Relief)) found = &candidate;
+    if (!found) throw InputError("unknown parameter '" + key + "'");
+    const ParameterValue value = value_from(*found, option.second);
+    found->check(value);
+    found->set(run, value);
   }
-  validate_params(p);
-  return p;
+  validate_params(run.relief);
+  if (printing) validate_print_params(run.print);
+  return run;
+}
+
+py::list parameters_to_python() {
+  static const char* kinds[] = {"number", "integer", "switch", "choice", "direction"};
+  py::list table;
+  for (const Parameter& p : parameters()) {
+    py::dict entry;
+    entry["name"] = p.name;
+    entry["kind"] = kinds[static_cast<int>(p.kind)];
+    entry["scope"] = p.scope == ParameterScope::Relief ? "relief" : "print";
+    entry["label"] = p.label;
+    entry["symbol"] = p.symbol;
+    entry["group"] = p.group;
+    entry["unit"] = p.unit;
+    entry["help"] = p.help;
+    entry["minimum"] = p.minimum;
+    entry["maximum"] = p.maximum;
+    entry["minimum_open"] = p.minimum_open;
+    entry["choices"] = p.choices;
+    entry["unset"] = p.unset;
+    entry["property"] = p.property_name();
+    entry["for_artists"] = p.for_artists;
+    entry["cli"] = "--" + p.cli_name();
+    const auto python = [](const ParameterValue& value) -> py::object {
+      return py::module_::import("json").attr("loads")(parameter_json(value).dump());
+    };
+    entry["default"] = python(p.default_value());
+    entry["artist_default"] =
+        std::holds_alternative<std::monostate>(p.artist_default) ? entry["default"] : python(p.artist_default);
+    table.append(entry);
+  }
+  return table;
 }
 
 struct StageObserver::Callbacks {

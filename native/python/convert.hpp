@@ -1,5 +1,6 @@
 #pragma once
 // NumPy and Python values to the core's types and back, shared by the binding files.
+#include <rilievo/parameters.hpp>
 #include <rilievo/relief.hpp>
 
 #include <pybind11/numpy.h>
@@ -20,8 +21,11 @@ using FaceArray = py::array_t<std::int64_t, py::array::c_style | py::array::forc
 Mesh mesh_from(const VertexArray& vertices, const FaceArray& faces);
 // None, or a dict of index lists: 'back', 'attaching', 'connection'.
 std::optional<HandleSets> handles_from(const py::object& handles);
-// The relief's keyword parameters (view, up, alpha, beta, ...); InputError for an unknown one.
-ReliefParams params_from(const py::dict& options);
+// The keyword parameters, each by its name in the table (rilievo/parameters.hpp), None for unset;
+// the print's too when `printing`. InputError for an unknown one or a value out of range.
+RunParameters run_parameters_from(const py::dict& options, bool printing);
+// The table, a dict per parameter: what the add-on builds its properties from.
+py::list parameters_to_python();
 py::array_t<std::int32_t> indices(const std::vector<int>& values);
 
 // A run's `progress` and `cancel` keywords, taken out of the options: progress(stage, seconds)

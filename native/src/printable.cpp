@@ -11,6 +11,7 @@
 #include "stage.hpp"
 #include "topology.hpp"
 
+#include <rilievo/parameters.hpp>
 #include <rilievo/printable.hpp>
 
 #include <algorithm>
@@ -38,20 +39,8 @@ void require(bool ok, const std::string& message) {
 }  // namespace
 
 void validate_print_params(const PrintParams& p) {
-  if (p.depth) require(std::isfinite(*p.depth) && *p.depth > 0.0, "the depth must be a positive number");
-  if (p.width_mm) require(std::isfinite(*p.width_mm) && *p.width_mm > 0.0, "the width must be a positive number of mm");
-  if (p.height_mm) require(std::isfinite(*p.height_mm) && *p.height_mm > 0.0, "the height must be a positive number of mm");
-  require(std::isfinite(p.base_mm) && p.base_mm >= 0.0, "the base thickness must be a number of mm >= 0");
-  require(std::isfinite(p.margin_mm) && p.margin_mm >= 0.0, "the margin must be a number of mm >= 0");
-  if (p.dpi) require(std::isfinite(*p.dpi) && *p.dpi > 0.0 && *p.dpi <= 10000.0, "dpi must be in (0, 10000]");
-  if (p.samples) require(*p.samples >= 8 && *p.samples <= 16384, "the sample count must be in [8, 16384]");
+  check_parameters({{}, p}, ParameterScope::Print);
   require(!(p.dpi && p.samples), "give dpi or a sample count, not both");
-}
-
-Outline parse_outline(const std::string& name) {
-  if (name == "rectangle") return Outline::Rectangle;
-  if (name == "silhouette") return Outline::Silhouette;
-  throw InputError("unknown outline '" + name + "' (rectangle or silhouette)");
 }
 
 DepthFit fit_depth(ReliefSolver& solver, double depth) {

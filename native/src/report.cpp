@@ -25,29 +25,29 @@ nlohmann::json input_json(const InputSummary& input) {
           {"holes", input.hygiene.holes}}}};
 }
 
-nlohmann::json report_json(const Relief& relief) {
-  const ReliefParams& p = relief.params;
-  nlohmann::json params = {
-      {"method", method_name(p.method)},
-      {"view", {p.frame.view.x(), p.frame.view.y(), p.frame.view.z()}},
-      {"alpha", p.locate.alpha},
-      {"beta", relief.beta},
-      {"beta_auto", !p.enhance.beta.has_value()},
-      {"t", p.attach.t},
-      {"theta_deg", p.back_handles.theta_deg},
-      {"vd", p.back_handles.vd},
-      {"grid", p.back_handles.grid},
-      {"groups", p.attach.groups},
-      {"epsilon", relief.epsilon},
-      {"connect", p.connect.enabled},
-      {"smoothing_iterations", p.enhance.smoothing_iterations},
-      {"detail_limit", p.enhance.detail_limit},
-      {"max_guard_rounds", p.solve.max_guard_rounds},
-      {"gradient_weight", p.solve.gradient_weight},
-      {"frame", p.output_frame == OutputFrame::Relief ? "relief" : "input"},
+nlohmann::json parameter_json(const ParameterValue& value) {
+  struct Json {
+    nlohmann::json operator()(std::monostate) const { return nullptr; }
+    nlohmann::json operator()(double v) const { return v; }
+    nlohmann::json operator()(int v) const { return v; }
+    nlohmann::json operator()(bool v) const { return v; }
+    nlohmann::json operator()(const std::string& v) const { return v; }
+    nlohmann::json operator()(const Eigen::Vector3d& v) const { return {v.x(), v.y(), v.z()}; }
   };
-  if (p.frame.up) params["up"] = {p.frame.up->x(), p.frame.up->y(), p.frame.up->z()};
-  else params["up"] = nullptr;
+  return std::visit(Json{}, value);
+}
+
+nlohmann::json report_json(const Relief& relief) {
+  // Every relief parameter by its name in the table, as the run resolved it: β and ε as used,
+  // whether β was automatic beside it.
+  nlohmann::json params;
+  const RunParameters run{relief.params, {}};
+  for (const Parameter& parameter : parameters())
+    if (parameter.scope == ParameterScope::Relief) params[parameter.name] = parameter_json(parameter.get(run));
+  params["beta"] = relief.beta;
+  params["beta_auto"] = !relief.params.enhance.beta.has_value();
+  params["epsilon"] = relief.epsilon;
+  params["max_guard_rounds"] = relief.params.solve.max_guard_rounds;
 
   nlohmann::json seconds = {{"total", relief.total_seconds}};
   for (const StageTime& stage : relief.seconds) seconds[stage.stage] = stage.seconds;

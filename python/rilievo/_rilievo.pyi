@@ -64,6 +64,8 @@ def make_relief(
     detail_limit: float = ...,
     gradient_weight: float = ...,
     smoothing: int = ...,
+    solver: Literal["fast", "reference"] = ...,
+    memory_limit_gb: float = ...,
     progress: Optional[Progress] = ...,
     cancel: Optional[CancelFlag] = ...,
 ) -> Relief:
@@ -109,6 +111,31 @@ class ReliefSolver:
     def measure_quality(self) -> Relief: ...
     @property
     def factorizations(self) -> int: ...
+
+
+class Parameter(TypedDict):
+    name: str
+    kind: Literal["number", "integer", "switch", "choice", "direction"]
+    scope: Literal["relief", "print"]
+    label: str
+    symbol: str
+    group: str
+    unit: str
+    help: str
+    minimum: float
+    maximum: float
+    minimum_open: bool
+    choices: list[str]
+    unset: str
+    property: str
+    for_artists: bool
+    cli: str
+    default: Any
+    artist_default: Any
+
+
+def parameters() -> list[Parameter]:
+    """The parameter table the CLI, these keywords and the Blender panel are made from."""
 
 
 def read_mesh(path: str) -> Tuple[NDArray[np.float64], NDArray[np.int32]]:

@@ -183,27 +183,27 @@ def _(args):
     # in the background, so the test calls it once the delay has passed).
     assert not json.loads(relief["rilievo_report"])["quality"]["measured"]
     assert json.loads(bpy.context.scene.rilievo.last_summary)["mna"] is None
-    operators = addon("operators")
-    assert bpy.app.timers.is_registered(operators.measure_live_quality)
-    assert operators.measure_live_quality() > 0.0, "measured before the slider rested"
-    time.sleep(operators.QUALITY_DELAY)
-    assert operators.measure_live_quality() is None
+    live = addon("live")
+    assert bpy.app.timers.is_registered(live.measure_live_quality)
+    assert live.measure_live_quality() > 0.0, "measured before the slider rested"
+    time.sleep(live.QUALITY_DELAY)
+    assert live.measure_live_quality() is None
     quality = json.loads(relief["rilievo_report"])["quality"]
     assert quality["measured"] and quality["depth_ratio"] > 0 and quality["mna_deg"] > 0
     assert json.loads(bpy.context.scene.rilievo.last_summary)["mna"] == quality["mna_deg"]
-    bpy.app.timers.unregister(operators.measure_live_quality)
+    bpy.app.timers.unregister(live.measure_live_quality)
     bpy.context.view_layer.objects.active = relief
-    kept = operators.LIVE_SOLVERS[relief["rilievo_solver"]].solver
+    kept = live.LIVE_SOLVERS[relief["rilievo_solver"]].solver
     # An artist's edit of the groups: Re-solve updates the kept solver instead of starting again.
     taken = set().union(*(group_members(relief, g) for g in ("rilievo_back", "rilievo_attach", "rilievo_connect")))
     relief.vertex_groups["rilievo_back"].add([next(v for v in range(len(relief.data.vertices)) if v not in taken)],
                                             1.0, "REPLACE")
     assert bpy.ops.rilievo.resolve() == {"FINISHED"}
-    assert operators.LIVE_SOLVERS[relief["rilievo_solver"]].solver is kept, "Re-solve did not use the kept solver"
+    assert live.LIVE_SOLVERS[relief["rilievo_solver"]].solver is kept, "Re-solve did not use the kept solver"
     updated = world_vertices(relief)
     assert not np.allclose(updated, after), "the edited handle changed nothing"
     settings.live = False  # lets the kept solvers go: the next Re-solve starts afresh
-    assert not operators.LIVE_SOLVERS
+    assert not live.LIVE_SOLVERS
     assert bpy.ops.rilievo.resolve() == {"FINISHED"}  # the same handles and α 0.25, solved afresh
     assert np.allclose(world_vertices(relief), updated, atol=1e-5), "the kept solver and a fresh solve disagree"
 
@@ -328,17 +328,17 @@ def _(args):
 @check("unregister leaves nothing behind")
 def _(args):
     rilievo = addon()
-    operators = addon("operators")
-    operators.LIVE_SOLVERS["left over"] = None
+    live = addon("live")
+    live.LIVE_SOLVERS["left over"] = None
     rilievo.unregister()
     assert not hasattr(bpy.types.Scene, "rilievo")
     assert not hasattr(bpy.types, "VIEW3D_PT_rilievo")
     assert not any(hasattr(bpy.types, name) for name in ("RILIEVO_OT_make_relief", "RILIEVO_OT_make_printable"))
     for kind in ("load_pre", "undo_post", "redo_post"):
         assert all("rilievo" not in getattr(handler, "__module__", "") for handler in getattr(bpy.app.handlers, kind))
-    assert not operators.LIVE_SOLVERS, "kept solvers outlived the add-on"
+    assert not live.LIVE_SOLVERS, "kept solvers outlived the add-on"
     rilievo.register()
-    assert operators.forget_solvers in bpy.app.handlers.load_pre
+    assert live.forget_solvers in bpy.app.handlers.load_pre
 
 
 def self_contained_checks(args):

@@ -161,7 +161,7 @@ def move_live_slider(window, area, region):
 
 def live_quality_measured():
     import json
-    from rilievo import operators
+    from rilievo import live
     figures = json.loads(bpy.context.scene.rilievo.last_summary)
     waited = time.monotonic() - state["live_moved"]
     if figures["mna"] is None:
@@ -169,7 +169,7 @@ def live_quality_measured():
             fail("the quality figures of the Live relief were never measured")
             finish()
         return 0.2
-    if waited < operators.QUALITY_DELAY:
+    if waited < live.QUALITY_DELAY:
         fail(f"the quality figures came {waited:.2f} s after the slider moved, before it rested")
     else:
         passed(f"Live: the relief at once, its quality figures {waited:.1f} s later (mNA {figures['mna']:.1f}°)")
@@ -267,7 +267,7 @@ def run_ended_early(how):
 
 
 def check_early_end(how, job, step):
-    from rilievo import operators
+    from rilievo.engine import engine
     problems = []
     if how == "undo":
         if job.stopped_at is not None or job.error is not None:
@@ -279,7 +279,7 @@ def check_early_end(how, job, step):
         # The stage running when it was told finishes; the next one is refused as it starts.
         if sum(seconds is None for _, seconds in after) > 1 or sum(seconds is not None for _, seconds in after) > 1:
             problems.append(f"the worker went on after it was told to stop: {after}")
-        if not isinstance(job.error, operators.engine.Cancelled):
+        if not isinstance(job.error, engine.Cancelled):
             problems.append(f"the worker ended with {job.error!r}, not cancelled")
     objects = sorted(bpy.data.objects.keys())
     if objects != sorted(step["objects"]):

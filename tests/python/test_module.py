@@ -258,3 +258,29 @@ def test_memory_that_runs_out_is_a_memory_error_naming_the_stage(tmp_path):
     assert run.returncode == 0, run.stderr
     assert re.fullmatch(r"MemoryError: out of memory while [a-z' ]+ \(about [0-9.]+ GB needed, [0-9.e+]+ GB free\)\n",
                         run.stdout), run.stdout + run.stderr
+
+
+def test_every_parameter_of_the_table_is_a_keyword_with_its_default():
+    vertices, faces = bumps(10)
+    table = _rilievo.parameters()
+    assert {p["name"] for p in table} >= {"alpha", "beta", "t", "theta", "vd", "grid", "groups", "epsilon", "connect",
+                                          "method", "depth", "width_mm", "base_mm", "dpi"}
+    for parameter in table:
+        given = {parameter["name"]: parameter["default"]}
+        if parameter["scope"] == "relief":
+            assert _rilievo.make_relief(vertices, faces, **given)["report"]["params"][parameter["name"]] is not None \
+                or parameter["default"] is None
+        else:
+            _rilievo.make_printable(vertices, faces, **given)
+        with pytest.raises(ValueError, match="unknown parameter"):
+            _rilievo.make_relief(vertices, faces, **{parameter["name"] + "_typo": parameter["default"]})
+
+
+def test_the_stubs_name_every_keyword_of_the_table():
+    stubs = os.path.join(os.path.dirname(__file__), "..", "..", "python", "rilievo", "_rilievo.pyi")
+    text = open(stubs).read()
+    relief_keywords = text[text.index("def make_relief("):text.index(") -> Relief:")]
+    printable_keywords = text[text.index("def make_printable("):text.index(") -> Printable:")]
+    for parameter in _rilievo.parameters():
+        where = relief_keywords if parameter["scope"] == "relief" else printable_keywords
+        assert f"    {parameter['name']}:" in where, f"{parameter['name']} is missing from _rilievo.pyi"

@@ -90,6 +90,5 @@ void validate_params(const ReliefParams& params);
 double resolved_beta(const EnhanceParams& enhance, double alpha);
 
 std::string method_name(Method method);
-Method parse_method(const std::string& name);  // throws InputError for an unknown name
 
 }  // namespace rilievo

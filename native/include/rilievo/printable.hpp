@@ -34,7 +34,6 @@ struct PrintParams {
 };
 
 void validate_print_params(const PrintParams& params);
-Outline parse_outline(const std::string& name);  // "rectangle" or "silhouette"; InputError otherwise
 
 // Re-solves `solver` on its kept factorizations for the α whose relief rises exactly `depth`
 // input units above the plane: secant steps on α within its bracket, then the last < 0.05 % by

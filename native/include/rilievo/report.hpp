@@ -1,5 +1,6 @@
 #pragma once
 // The relief's report as JSON: input, params, handles, quality, seconds.
+#include <rilievo/parameters.hpp>
 #include <rilievo/relief.hpp>
 
 #include <nlohmann/json.hpp>
@@ -9,5 +10,6 @@ namespace rilievo {
 nlohmann::json report_json(const Relief& relief);
 nlohmann::json input_json(const InputSummary& input);  // the report's "input"
 nlohmann::json handles_json(const HandleSets& handles);
+nlohmann::json parameter_json(const ParameterValue& value);  // null when unset, [x, y, z] for a direction
 
 }  // namespace rilievo

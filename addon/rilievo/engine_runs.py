@@ -1,0 +1,256 @@
+"""What every operator's run shares: the request it hands the engine (read from Blender on the
+main thread), the settings it reads them from (the scene's, with the operator's own on top), and
+the operator's life around the engine — modal with a worker thread in the UI, direct under
+--background — which changes the scene only once the engine has succeeded."""
+import uuid
+
+import bpy
+import numpy as np
+from bpy.props import FloatProperty
+from mathutils import Vector
+
+from . import bridge, core, jobs, live, props
+from .engine import ENGINE_ERROR, engine  # None when missing: every operator reports it
+
+# What a run can end with, each reported in the engine's own words: bad input (ValueError), a
+# stage that failed (RuntimeError), memory that ran out (MemoryError), a cancel.
+ENGINE_ERRORS = (ValueError, RuntimeError, MemoryError) + ((engine.Cancelled,) if engine else ())
+
+# The settings an operator can be given for one call (a script's keywords): the view's, and every
+# parameter the panel offers, of the relief's scope or also the print's.
+VIEW_SETTINGS = ("view_source", "axis")
+RELIEF_SETTINGS = VIEW_SETTINGS + tuple(p["property"] for p in props.TABLE if p["for_artists"] and p["scope"] == "relief")
+PRINT_SETTINGS = tuple(p["property"] for p in props.TABLE if p["for_artists"] and p["scope"] == "print") + ("export_path",)
+
+
+class Request:
+    """What an operator hands the worker and gets back. It names the objects it came from rather
+    than holding them: the worker's run may outlive them (deleted, or undone)."""
+
+    def __init__(self, source, vertices, triangles, params):
+        self.source_name = source.name
+        self.vertices = vertices
+        self.triangles = triangles
+        self.params = params
+        self.handles = None
+        self.live = False
+        self.solver = None
+        self.relief_name = None
+
+    def run(self, progress=None, cancel=None):
+        listening = {"progress": progress, "cancel": cancel}
+        if self.solver is not None:  # a kept solver: only the handles changed
+            return self.solver.resolve_handles(self.handles, **listening)
+        if not self.live:
+            return engine.make_relief(self.vertices, self.triangles, self.handles, frame="input", **self.params,
+                                      **listening)
+        self.solver = engine.ReliefSolver(self.vertices, self.triangles, self.handles, frame="input", **self.params,
+                                          **listening)
+        return self.solver.relief()
+
+    def gone(self):
+        """Why the scene can no longer take this request's result: an object it came from was
+        deleted. None while they are all there."""
+        for name, role in ((self.source_name, "source"), (self.relief_name, "relief")):
+            if name is not None and name not in bpy.data.objects:
+                return f"the {role} '{name}' was deleted while Rilievo worked: nothing was added"
+        return None
+
+
+class PrintRequest(Request):
+    """Make Printable's work: the relief at its depth and size, the plate solid, the height map."""
+
+    def __init__(self, source, vertices, triangles, params, print_params, export_path):
+        super().__init__(source, vertices, triangles, params)
+        self.print_params = print_params
+        self.export_path = export_path
+
+    def run(self, progress=None, cancel=None):
+        made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params,
+                                     progress=progress, cancel=cancel)
+        if self.export_path:  # before anything enters the scene: a failed export changes nothing
+            engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
+        return made
+
+
+class SettingsView:
+    """The scene settings, with the operator's explicitly set properties on top. An operator has one
+    property for a parameter and its auto switch: a negative value means auto."""
+
+    def __init__(self, settings, operator):
+        self._settings = settings
+        self._operator = operator
+        own = operator.properties.bl_rna.properties.keys()
+        self._set = {name for name in own if operator.properties.is_property_set(name)}
+
+    def __getattr__(self, name):
+        if name in self._set:
+            return getattr(self._operator, name)
+        switched = name[: -len("_auto")] if name.endswith("_auto") else None
+        if switched in self._set:
+            return getattr(self._operator, switched) < 0.0
+        return getattr(self._settings, name)
+
+
+def operator_settings(names):
+    """A class decorator: the settings `names` as operator properties, for scripts to set. They carry
+    no update callback: only the scene's settings are Live."""
+
+    def decorate(cls):
+        annotations = dict(cls.__dict__.get("__annotations__", {}))
+        by_property = {p["property"]: p for p in props.TABLE}
+        view = props.settings_annotations()
+        for name in names:
+            parameter = by_property.get(name)
+            if parameter is None:
+                annotations[name] = view[name]
+            elif core.auto_switch(parameter):
+                annotations[name] = FloatProperty(name=parameter["label"], description="Negative: auto",
+                                                  default=-1.0, max=parameter["maximum"])
+            else:
+                annotations[name] = props.parameter_property(parameter)
+        cls.__annotations__ = annotations
+        return cls
+
+    return decorate
+
+
+def view_and_up(context, settings, obj):
+    if settings.view_source == "CAMERA":
+        camera = context.scene.camera
+        if camera is None:
+            raise ValueError("the scene has no camera: add one, or take the view from the viewport or an axis")
+        view, up = core.view_from_rotation(np.array(camera.matrix_world.to_3x3()))
+        corners = [obj.matrix_world @ Vector(corner) for corner in obj.bound_box]
+        if core.looks_away(np.array(camera.matrix_world.translation), view, np.array(corners)):
+            raise ValueError(f"the camera '{camera.name}' looks away from '{obj.name}'")
+        return view, up
+    if settings.view_source == "VIEWPORT":
+        region = getattr(context, "region_data", None) or viewport_region(context)
+        if region is None:
+            raise ValueError("no 3D viewport to take the view from")
+        return core.view_from_rotation(np.array(region.view_rotation.to_matrix()))
+    return core.view_from_axis(settings.axis)
+
+
+def viewport_region(context):
+    screen = getattr(context, "screen", None)
+    for area in (screen.areas if screen else []):
+        if area.type == "VIEW_3D":
+            return area.spaces.active.region_3d
+    return None
+
+
+def source_request(context, obj, settings):
+    if obj is None:
+        raise ValueError("no active object: select the model to turn into a relief")
+    if obj.type != "MESH":
+        raise ValueError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh")
+    vertices, triangles = bridge.evaluated_triangles(context, obj)
+    if len(triangles) == 0:
+        raise ValueError(f"'{obj.name}' has no faces")
+    view, up = view_and_up(context, settings, obj)
+    params = core.engine_params(settings, props.TABLE)
+    params.update(view=view, up=up)
+    request = Request(obj, vertices, triangles, params)
+    request.live = settings.live
+    return request
+
+
+class EngineOperator:
+    """The shared life of the operators: prepare, run (modal or not), apply."""
+
+    _job = None
+    _timer = None
+    _request = None
+
+    def prepare(self, context):
+        raise NotImplementedError
+
+    def apply(self, context, request, result):
+        raise NotImplementedError
+
+    def execute(self, context):
+        if engine is None:
+            self.report({"ERROR"}, ENGINE_ERROR)
+            return {"CANCELLED"}
+        try:
+            request = self.prepare(context)
+            self.apply(context, request, request.run())
+        except ENGINE_ERRORS as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background or engine is None:
+            return self.execute(context)
+        try:
+            self._request = self.prepare(context)
+        except ENGINE_ERRORS as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self._job = jobs.EngineJob(self._request.run)
+        window_manager = context.window_manager
+        self._timer = window_manager.event_timer_add(0.1, window=context.window)
+        window_manager.progress_begin(0, 100)
+        window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC":
+            return self._stop(context, "Rilievo: cancelled, nothing changed")
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        if job.scene_changed:
+            return self._stop(context, "Rilievo: the scene was undone or reloaded while Rilievo worked: nothing was "
+                                       "added (run it again)")
+        gone = self._request.gone()
+        if gone:
+            return self._stop(context, f"Rilievo: {gone}")
+        # The engine reports no fraction: the bar creeps towards the end while it works.
+        context.window_manager.progress_update(int(100 * (1.0 - 1.0 / (1.0 + job.elapsed()))))
+        if not job.done:
+            return {"RUNNING_MODAL"}
+        self._finish(context)
+        if job.error is not None:
+            self.report({"ERROR"}, str(job.error))
+            return {"CANCELLED"}
+        try:
+            self.apply(context, self._request, job.result)
+        except ENGINE_ERRORS as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+    def cancel(self, context):
+        """Blender ends the modal run itself (an undo, a file load, a closed window): stop the worker."""
+        self._job.stop()
+        self._finish(context)
+
+    def _stop(self, context, message):
+        """Ends the run early: the worker stops at the engine's next stage boundary, nothing is applied."""
+        self._job.stop()
+        self._finish(context)
+        self.report({"WARNING"}, message)
+        return {"CANCELLED"}
+
+    def _finish(self, context):
+        window_manager = context.window_manager
+        window_manager.progress_end()
+        if self._timer is not None:
+            window_manager.event_timer_remove(self._timer)
+            self._timer = None
+
+    def remember(self, context, obj, request, result):
+        """The run on its relief: the kept solver under Live, the source, the parameters, the report."""
+        if request.solver is not None:
+            obj["rilievo_solver"] = uuid.uuid4().hex
+            live.LIVE_SOLVERS[obj["rilievo_solver"]] = live.KeptSolver(request.solver, request.params)
+        obj["rilievo_source"] = request.source_name
+        obj["rilievo_params"] = core.stored(request.params)
+        figures = live.store_report(context, obj, result["report"])
+        self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
+                              f"{figures['connection']} connection handles; mNA {core.figure(figures['mna'], '°')}, "
+                              f"{figures['seconds']:.2f} s")

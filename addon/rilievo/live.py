@@ -1,0 +1,96 @@
+"""Live: the solvers kept for the reliefs made with Live on, the re-solve a slider's move makes on
+them, and the quality figures measured once the slider rests. The settings' update callbacks and
+the operators both use this module; it uses neither."""
+import time
+
+import bpy
+
+from . import bridge, core
+
+
+class KeptSolver:
+    """A relief's ReliefSolver and the engine parameters it stands at."""
+
+    def __init__(self, solver, params):
+        self.solver = solver
+        self.params = dict(params)
+
+
+# A relief's "rilievo_solver" key (a token written on the object) -> its KeptSolver, kept while
+# Live is on so sliders and Re-solve from edited handles work on kept factorizations. A job takes
+# its solver out while it works on it (a solver is not for two threads at once) and puts it back
+# when it succeeds. Emptied when Live is turned off, before a file loads and on unregister.
+LIVE_SOLVERS = {}
+
+# The parameters a kept solver re-solves for without selecting handles again.
+LIVE_PARAMETERS = ("alpha", "beta")
+
+# Live re-solves leave the quality figures out (they take as long as the re-solve): they are
+# measured once the sliders have rested this long. The token of the relief waiting for them, and
+# when Live last re-solved it.
+QUALITY_DELAY = 0.4
+PENDING_QUALITY = {}
+
+
+@bpy.app.handlers.persistent
+def forget_solvers(*_):
+    LIVE_SOLVERS.clear()
+    PENDING_QUALITY.clear()
+
+
+def parameter_changed(settings, context):
+    """With Live on, a change of α or β re-solves the active relief on its kept factorization."""
+    # Operators have properties of their own, without this callback: only the scene's settings are Live.
+    if settings.live:
+        live_resolve(context)
+
+
+def live_changed(settings, _context):
+    """Turning Live off lets the kept solvers (and their factorizations' memory) go."""
+    if not settings.live:
+        LIVE_SOLVERS.clear()
+
+
+def live_resolve(context):
+    relief = context.active_object
+    kept = LIVE_SOLVERS.get(relief.get("rilievo_solver")) if relief is not None else None
+    if kept is None:
+        return
+    settings = context.scene.rilievo
+    beta = None if settings.beta_auto else settings.beta
+    result = kept.solver.resolve_alpha(settings.alpha, beta, measure=False)
+    kept.params.update(alpha=settings.alpha, beta=beta)
+    bridge.set_positions(relief, result["vertices"])
+    store_report(context, relief, result["report"])
+    PENDING_QUALITY.update(token=relief["rilievo_solver"], changed=time.monotonic())
+    if not bpy.app.timers.is_registered(measure_live_quality):
+        bpy.app.timers.register(measure_live_quality, first_interval=QUALITY_DELAY)
+
+
+def measure_live_quality():
+    """Timer: the quality figures of the relief Live re-solved last, once its sliders rest."""
+    if not PENDING_QUALITY:
+        return None
+    waited = time.monotonic() - PENDING_QUALITY["changed"]
+    if waited < QUALITY_DELAY:
+        return QUALITY_DELAY - waited
+    token = PENDING_QUALITY.pop("token")
+    PENDING_QUALITY.clear()
+    kept = LIVE_SOLVERS.get(token)  # absent while a job works on it: that job measures anyway
+    relief = next((obj for obj in bpy.data.objects if obj.get("rilievo_solver") == token), None)
+    if kept is None or relief is None:
+        return None
+    store_report(bpy.context, relief, kept.solver.measure_quality()["report"])
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+    return None
+
+
+def store_report(context, obj, report):
+    """The run's figures on the relief object and in the panel; returns the panel's summary."""
+    obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
+    figures = core.summary(report)
+    context.scene.rilievo.last_summary = core.stored(figures)
+    return figures
