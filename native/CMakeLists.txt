@@ -21,6 +21,7 @@ add_library(rilievo_core STATIC
   src/operators.cpp
   src/parts.cpp
   src/pipeline.cpp
+  src/ply_checks.cpp
   src/png_image.cpp
   src/preview.cpp
   src/printable.cpp

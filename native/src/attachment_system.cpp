@@ -68,10 +68,9 @@ LowerPattern ring_pattern(const Adjacency& adjacency, int rings) {
 }
 
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight) {
-  // K·M⁻¹·K + λ·K = K·(M⁻¹·K + λ·I): one product. M⁻¹·K scales each entry by its row's inverse
-  // mass in place (Eigen's diagonal-times-sparse copies row by row, which took most of the time
-  // on large meshes). λ·I adds into K's diagonal, which every vertex on a face has; a vertex on
-  // none has no entry in K, and none in the product either.
+  // K·M⁻¹·K + λ·K = K·(M⁻¹·K + λ·I): one product. M⁻¹·K scales each entry in place, where
+  // Eigen's diagonal-times-sparse would copy the matrix row by row. λ·I adds into K's diagonal,
+  // which every vertex on a face has; a vertex on none has no entry in K, nor in the product.
   SparseMatrix right = stiffness;
   for (Eigen::Index c = 0; c < right.outerSize(); ++c)
     for (SparseMatrix::InnerIterator it(right, c); it; ++it) {
@@ -79,8 +78,8 @@ SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& m
       if (it.row() == c) it.valueRef() += gradient_weight;
     }
   // The product by blocks of columns, spread over the cores: a block narrower than the matrix
-  // is tall, and for a tall result Eigen's product inserts its entries sorted instead of sorting
-  // all of them by two transpositions, which alone took half the time.
+  // is tall, and for a tall result Eigen's product inserts its entries sorted rather than sorting
+  // them all by two transpositions.
   const Eigen::Index n = stiffness.rows();
   constexpr int block_count = 8;
   std::vector<SparseMatrix> blocks(static_cast<size_t>(block_count));

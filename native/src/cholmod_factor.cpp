@@ -1,13 +1,17 @@
 #include "cholmod_factor.hpp"
 
 #include <cholmod.h>
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <initializer_list>
 #include <new>
 #include <stdexcept>
 #include <string>
+
+extern "C" {
+void openblas_set_num_threads(int threads) __attribute__((weak));
+int openblas_get_num_threads() __attribute__((weak));
+}
 
 namespace rilievo {
 
@@ -139,11 +143,9 @@ Eigen::Index CholmodFactor::size() const { return impl_->n; }
 namespace {
 
 // Runs OpenBLAS on the calling thread alone while it lives (when asked to, and where OpenBLAS is
-// the BLAS). A solve
-// with one right-hand side hands OpenBLAS the large dense blocks of the factor one at a time;
-// they are bound by memory and gain nothing from its threads, which then spin for a tenth of a
-// second, taking the core the next parallel loop wants (the enhancement of a Live re-solve took
-// up to three times as long). Factorizations keep all its threads.
+// the BLAS). A solve with one right-hand side hands OpenBLAS the factor's dense blocks one at a
+// time: bound by memory, they gain nothing from its threads, which then spin on the core the next
+// parallel loop wants. Factorizations keep all its threads.
 class SingleThreadedBlas {
  public:
   explicit SingleThreadedBlas(bool wanted) {
@@ -159,12 +161,11 @@ class SingleThreadedBlas {
   SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
 
  private:
-  using SetThreads = void (*)(int);
-  using GetThreads = int (*)();
-  static inline const SetThreads set_threads_ =
-      reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  static inline const GetThreads get_threads_ =
-      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  // OpenBLAS's own calls, null where another BLAS is loaded. They are weak references resolved
+  // when the library is loaded, among its own dependencies: a lookup in the process's global
+  // symbols would miss them when Python loads the module with its dependencies kept local.
+  static inline const auto set_threads_ = &openblas_set_num_threads;
+  static inline const auto get_threads_ = &openblas_get_num_threads;
   int threads_ = 0;
 };
 
@@ -209,7 +210,7 @@ namespace {
 // supernodes on the paths from c's entries to the root of the supernodal elimination tree (the
 // rows of a column of L are all ancestors of it), each a dense triangular solve and a dense
 // product on CHOLMOD's column-major block. CHOLMOD's own sparse solve (cholmod_solve2 with a
-// Bset) needs a simplicial factor, and converting to one took longer than the solves.
+// Bset) needs a simplicial factor, and converting the supernodal one costs more than the solves.
 class SupernodalForward {
  public:
   SupernodalForward(const cholmod_factor& factor, const std::vector<SuiteSparse_long>& supernode_of)
@@ -281,8 +282,7 @@ std::vector<CholmodFactor::SparseColumn> CholmodFactor::forward(const std::vecto
   }
   std::vector<SparseColumn> solved(columns.size());
   const long count = static_cast<long>(columns.size());
-  // Each column is a millisecond or two of work at 100k unknowns and independent of the others:
-  // spread over the cores.
+  // The columns are independent of each other: spread over the cores.
 #pragma omp parallel if (count > 1)
   {
     SupernodalForward worker(*impl_->factor, impl_->supernode_of);

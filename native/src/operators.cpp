@@ -40,8 +40,8 @@ SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces) 
 
 SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency) {
   // The pattern is known before any weight: each edge, and the diagonal of each vertex on one.
-  // Filling it in place is several times faster than gathering and summing triplets, and the
-  // faces' cotangents, the arithmetic, are spread over the cores.
+  // Filling it in place spares gathering and summing triplets, and the faces' cotangents, the
+  // arithmetic, are spread over the cores.
   const Eigen::Index n = positions.rows();
   SparseMatrix stiffness(n, n);
   int* column_start = stiffness.outerIndexPtr();

@@ -22,10 +22,8 @@ std::string gigabytes(double bytes) {
 }
 
 RunEstimate estimate_run(long long vertices) {
-  // The benchmark (README, Speed): peaks of 0.64 GB at 100k vertices, 3.1 GB at 500k, 6.4 GB at
-  // 1M, and 0.82 GB on igea (134k); 1.8 s, 11 s and 30 s, in a slow hour up to 1.5 times that.
-  // Per vertex 7 kB and a fixed 60 MB bound the peaks from above, and the time is estimated
-  // for a slow hour.
+  // Fitted from above to the benchmark's peaks and times (docs/speed.md), the time for a slow
+  // hour on a machine like the benchmark's.
   RunEstimate estimate;
   estimate.vertices = vertices;
   estimate.peak_bytes = 60e6 + 7.0e3 * static_cast<double>(vertices);

@@ -11,7 +11,7 @@ namespace rilievo {
 Welding weld_coincident(const Mesh& mesh) {
   const Eigen::Index n = mesh.vertices.rows();
   // Sorting the vertices by position puts each position's vertices side by side, the lowest
-  // index first (a search tree of positions took most of the time before the solve).
+  // index first: cheaper than a search tree of positions.
   const auto before = [&](int a, int b) {
     for (int c = 0; c < 3; ++c)
       if (mesh.vertices(a, c) != mesh.vertices(b, c)) return mesh.vertices(a, c) < mesh.vertices(b, c);
