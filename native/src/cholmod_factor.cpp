@@ -138,18 +138,16 @@ CholmodFactor::~CholmodFactor() = default;
 CholmodFactor::CholmodFactor(CholmodFactor&&) noexcept = default;
 CholmodFactor& CholmodFactor::operator=(CholmodFactor&&) noexcept = default;
 
-Eigen::Index CholmodFactor::size() const { return impl_->n; }
-
 namespace {
 
-// Runs OpenBLAS on the calling thread alone while it lives (when asked to, and where OpenBLAS is
-// the BLAS). A solve with one right-hand side hands OpenBLAS the factor's dense blocks one at a
-// time: bound by memory, they gain nothing from its threads, which then spin on the core the next
-// parallel loop wants. Factorizations keep all its threads.
+// Runs OpenBLAS on the calling thread alone while it lives (where OpenBLAS is the BLAS). A solve
+// with one right-hand side hands OpenBLAS the factor's dense blocks one at a time: bound by
+// memory, they gain nothing from its threads, which then spin on the core the next parallel loop
+// wants. Factorizations keep all its threads.
 class SingleThreadedBlas {
  public:
-  explicit SingleThreadedBlas(bool wanted) {
-    if (wanted && set_threads_ && get_threads_) {
+  SingleThreadedBlas() {
+    if (set_threads_ && get_threads_) {
       threads_ = get_threads_();
       set_threads_(1);
     }
@@ -169,32 +167,28 @@ class SingleThreadedBlas {
   int threads_ = 0;
 };
 
-// CHOLMOD's solve systems (A, or P, L, Lt, Pt) applied to every column in turn.
-Eigen::MatrixXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::MatrixXd& rhs,
+// CHOLMOD's solve systems (P, L, Lt, Pt) applied in turn to one right-hand side.
+Eigen::VectorXd solve_steps(cholmod_factor* factor, cholmod_common* common, const Eigen::VectorXd& rhs,
                             std::initializer_list<int> steps) {
-  if (rhs.rows() != static_cast<Eigen::Index>(factor->n))
+  if (rhs.size() != static_cast<Eigen::Index>(factor->n))
     throw std::invalid_argument("the right-hand side is not the system's size");
-  const SingleThreadedBlas one_thread(rhs.cols() == 1);
-  const Eigen::Index n = rhs.rows(), columns = rhs.cols();
-  cholmod_dense* current = cholmod_l_allocate_dense(n, columns, n, CHOLMOD_REAL, common);
+  const SingleThreadedBlas one_thread;
+  const Eigen::Index n = rhs.size();
+  cholmod_dense* current = cholmod_l_allocate_dense(n, 1, n, CHOLMOD_REAL, common);
   if (!current) throw std::bad_alloc();
-  Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(current->x), n, columns) = rhs;
+  Eigen::Map<Eigen::VectorXd>(static_cast<double*>(current->x), n) = rhs;
   for (const int step : steps) {
     cholmod_dense* next = cholmod_l_solve(step, factor, current, common);
     cholmod_l_free_dense(&current, common);
     if (!next) throw std::bad_alloc();  // a solve of a factor fails only when its allocation does
     current = next;
   }
-  Eigen::MatrixXd result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(current->x), n, columns);
+  Eigen::VectorXd result = Eigen::Map<const Eigen::VectorXd>(static_cast<const double*>(current->x), n);
   cholmod_l_free_dense(&current, common);
   return result;
 }
 
 }  // namespace
-
-Eigen::MatrixXd CholmodFactor::solve(const Eigen::MatrixXd& rhs) const {
-  return solve_steps(impl_->factor, &impl_->common.common, rhs, {CHOLMOD_A});
-}
 
 Eigen::VectorXd CholmodFactor::forward(const Eigen::VectorXd& rhs) const {
   return solve_steps(impl_->factor, &impl_->common.common, rhs, {CHOLMOD_P, CHOLMOD_L});

@@ -52,11 +52,7 @@ class CholmodFactor {
   CholmodFactor(CholmodFactor&&) noexcept;
   CholmodFactor& operator=(CholmodFactor&&) noexcept;
 
-  // One right-hand side per column; CHOLMOD solves the columns together (BLAS-3), which makes a
-  // block of columns much cheaper than as many single solves.
-  Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;
-
-  // The two halves of solve() for one right-hand side: forward gives L⁻¹·P·b, backward
+  // A solve in its two halves, for one right-hand side: forward gives L⁻¹·P·b, backward
   // Pᵀ·L⁻ᵀ·f, and backward(forward(b)) = A⁻¹·b.
   Eigen::VectorXd forward(const Eigen::VectorXd& rhs) const;
   Eigen::VectorXd backward(const Eigen::VectorXd& forwarded) const;
@@ -69,7 +65,6 @@ class CholmodFactor {
   // the factor's order (those of forward()'s result). The columns are solved side by side on
   // the cores.
   std::vector<SparseColumn> forward(const std::vector<SparseColumn>& columns) const;
-  Eigen::Index size() const;
 
  private:
   struct Impl;

@@ -464,8 +464,7 @@ TEST(StageCholmod, SolvesPositiveDefiniteSystem) {
        0.5, -0.2, 2.0;
   const Eigen::Vector3d b(1.0, -2.0, 0.5);
   const CholmodFactor factor(sparse(a));
-  EXPECT_EQ(factor.size(), 3);
-  const Eigen::VectorXd x = factor.solve(b);
+  const Eigen::VectorXd x = factor.backward(factor.forward(b));
   EXPECT_LT((a * x - b).norm(), 1e-12);
 }
 
