@@ -67,6 +67,8 @@ PlyLayout read_ply_header(const std::string& path) {
       continue;
     }
     if (keyword == "end_header") {
+      // OpenMesh takes what follows the keyword on its line as the first data.
+      if (!rest.empty()) throw bad("its end_header line holds more than end_header");
       if (!vertex_xyz.empty() && vertex_xyz.size() < 3) throw bad("its vertices lack x, y or z");
       layout.body = read;
       // Each count against what the bytes after the header can hold, the elements taken in order.

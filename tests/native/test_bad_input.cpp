@@ -334,6 +334,14 @@ std::vector<BadInput> cases() {
                     return std::string();
                   },
                   refused("is not a uchar")});
+  rows.push_back({"PlyEndHeaderLineGoesOn", "goes_on.ply", [=](const fs::path& d) {
+                    // Found by the fuzzer: OpenMesh read "1111111111" as the first face's corner count.
+                    write(d / "goes_on.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                             "end_header 1111111111\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+                    return std::string();
+                  },
+                  refused("its end_header line holds more than end_header")});
   rows.push_back({"AsciiPlyEndsInsideItsFaces", "short.ply", [=](const fs::path& d) {
                     write(d / "short.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                            "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
