@@ -6,6 +6,7 @@ add_library(rilievo_core STATIC
   src/back_handles.cpp
   src/cholmod_factor.cpp
   src/constraints.cpp
+  src/depth_fit.cpp
   src/enhance.cpp
   src/errors.cpp
   src/factorization_cache.cpp

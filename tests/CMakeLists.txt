@@ -91,6 +91,17 @@ if(RILIEVO_BUILD_PYTHON)
 endif()
 
 if(RILIEVO_BUILD_PYTHON)
+  # The report's mNA and front_visible_kept against Blender's own vertex normals and ray casts,
+  # measured again from the files the CLI wrote (the shared meshes too, when they are there).
+  add_test(NAME Bpy45.Measures
+           COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/blender/independent_measures.py
+                   --cli $<TARGET_FILE:rilievo> --shapes $<TARGET_FILE:rilievo_shapes>
+                   --meshes ${PROJECT_SOURCE_DIR}/../shared/meshes --views ${CMAKE_CURRENT_SOURCE_DIR}/data/shared_views.json
+                   --alpha 0.35 0.7)
+  set_tests_properties(Bpy45.Measures PROPERTIES TIMEOUT 900 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+endif()
+
+if(RILIEVO_BUILD_PYTHON)
   # The real UI under Xvfb: the panel's Make Relief, run the way a click runs it, and a screenshot.
   add_test(NAME Blender34.Gui
            COMMAND xvfb-run -a -s "-screen 0 1600x1000x24"

@@ -237,6 +237,7 @@ class EngineOperator:
         return {"CANCELLED"}
 
     def _finish(self, context):
+        self._job.handled = True
         window_manager = context.window_manager
         window_manager.progress_end()
         if self._timer is not None:

@@ -27,6 +27,7 @@ class EngineJob:
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
         self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
+        self.handled = False  # the operator polling it is done with it: applied, reported or stopped
         self.started = time.monotonic()
         self._thread = threading.Thread(target=self._run, args=(work,), daemon=True)
         RUNNING.add(self)

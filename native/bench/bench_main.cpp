@@ -45,8 +45,9 @@ double bare_factor_and_solve(const Mesh& mesh, const ReliefParams& params, const
   const ReliefFrame frame = make_frame(mesh.vertices, params.frame);
   const Vertices positions = to_normalized(frame, weld.surface.vertices);
   std::vector<int> fixed;
+  // (Without the links between touching parts, which the pipeline's pattern also holds.)
   for (const auto* set : {&relief.handles.back, &relief.handles.attaching, &relief.handles.connection,
-                          &relief.anchors, &relief.guards})
+                          &relief.anchors, &relief.guards, &relief.raised})
     for (const int v : *set) fixed.push_back(weld.representative[v]);
   std::sort(fixed.begin(), fixed.end());
   fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
@@ -104,6 +105,7 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
                            {"parts", relief.input.parts},
                            {"total", relief.total_seconds},
                            {"guard_rounds", relief.guard_rounds},
+                           {"depth_solves", relief.depth_solves},
                            {"guards", relief.guards.size()},
                            {"factorizations", solver->factorizations()}};
   for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
@@ -247,11 +249,12 @@ int main(int argc, char** argv) {
         cases.push_back({file, [path] { return read_mesh(path); }, view});
       }
 
-  const char* stage_names[] = {"frame", "locate", "back_handles", "attach", "connect", "targets", "enhance", "solve", "quality"};
+  const char* stage_names[] = {"frame",   "locate", "back_handles", "attach",   "connect",
+                               "targets", "enhance", "solve",       "depth_fit", "quality"};
   std::ostringstream table;
-  table << "| mesh | vertices | parts | total s | bare factor+solve s | total / bare | guard rounds |";
+  table << "| mesh | vertices | parts | total s | bare factor+solve s | total / bare | guard rounds | depth re-solves |";
   for (const char* stage : stage_names) table << " " << stage << " s |";
-  table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|";
+  table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|---:|";
   for (size_t i = 0; i < std::size(stage_names); ++i) table << "---:|";
   table << "---:|\n";
   std::ostringstream resolves;
@@ -270,9 +273,10 @@ int main(int argc, char** argv) {
       continue;
     }
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.2f | %.2f | %.2f | %d |", c.name.c_str(),
+    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.2f | %.2f | %.2f | %d | %d |", c.name.c_str(),
                   r["vertices"].get<long long>(), r["parts"].get<int>(), r["total"].get<double>(),
-                  r["bare"].get<double>(), r["total"].get<double>() / r["bare"].get<double>(), r["guard_rounds"].get<int>());
+                  r["bare"].get<double>(), r["total"].get<double>() / r["bare"].get<double>(), r["guard_rounds"].get<int>(),
+                  r["depth_solves"].get<int>());
     table << line;
     for (const char* stage : stage_names) {
       std::snprintf(line, sizeof line, " %.2f |", r["stages"].value(stage, 0.0));

@@ -1,26 +1,73 @@
 #include "attachment_system.hpp"
 
+#include "parts.hpp"
+
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <vector>
 
 namespace rilievo {
 
-Eigen::VectorXd AttachmentSystem::rhs(const Eigen::VectorXd& divergence) const {
-  return first_order ? divergence : bilaplacian_rhs(stiffness, mass, divergence, gradient_weight);
+namespace {
+
+double infinity_norm(const SparseMatrix& matrix) {
+  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(matrix.rows());
+  for (Eigen::Index c = 0; c < matrix.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(matrix, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
+  return row_sums.size() > 0 ? row_sums.maxCoeff() : 0.0;
 }
 
-AttachmentSystem attachment_system(const Surface& surface, Method method, double gradient_weight) {
+}  // namespace
+
+Divergences AttachmentSystem::divergences(const Surface& surface, const FaceCorners& targets) const {
+  Divergences divergences;
+  divergences.plain = corner_divergence(surface.normalized, surface.faces(), targets);
+  divergences.weighted = face_weight.empty() ? divergences.plain
+                                             : corner_divergence(surface.normalized, surface.faces(), targets, face_weight);
+  return divergences;
+}
+
+Eigen::VectorXd AttachmentSystem::rhs(const Divergences& divergences, const Eigen::VectorXd& located) const {
+  Eigen::VectorXd b = first_order ? divergences.plain
+                                  : Eigen::VectorXd(stiffness * divergences.plain.cwiseQuotient(mass) +
+                                                    gradient_weight * divergences.weighted);
+  if (!links.empty()) b += link_rhs(b.size(), links, link_weight, located);
+  return b;
+}
+
+bool AttachmentSystem::set_link_weights(const std::vector<double>& weights) {
+  if (weights == link_weight) return false;
+  std::vector<double> change(links.size());
+  for (size_t k = 0; k < links.size(); ++k) change[k] = weights[k] - link_weight[k];
+  matrix += link_matrix(matrix.rows(), links, change);
+  link_weight = weights;
+  norm = infinity_norm(matrix);
+  return true;
+}
+
+AttachmentSystem attachment_system(const Surface& surface, Method method, const SolveParams& params,
+                                   const std::vector<std::uint8_t>& front_visible,
+                                   std::vector<std::pair<int, int>> links) {
   AttachmentSystem system;
   system.first_order = method == Method::Laplacian;
-  system.gradient_weight = gradient_weight;
+  system.gradient_weight = params.gradient_weight;
   system.stiffness = cotangent_stiffness(surface.normalized, surface.faces(), surface.adjacency);
   system.mass = lumped_mass(surface.normalized, surface.faces());
-  system.matrix = system.first_order ? system.stiffness : bilaplacian(system.stiffness, system.mass, gradient_weight);
-  Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(system.matrix.rows());
-  for (Eigen::Index c = 0; c < system.matrix.outerSize(); ++c)
-    for (SparseMatrix::InnerIterator it(system.matrix, c); it; ++it) row_sums[it.row()] += std::abs(it.value());
-  system.norm = row_sums.size() > 0 ? row_sums.maxCoeff() : 0.0;
+  if (system.first_order) {
+    system.matrix = system.stiffness;
+  } else {
+    system.face_weight = seen_face_weights(surface.faces(), front_visible, params.hidden_weight);
+    system.matrix = weighted_bilaplacian(
+        system.stiffness, cotangent_stiffness(surface.normalized, surface.faces(), surface.adjacency, system.face_weight),
+        system.mass, params.gradient_weight);
+  }
+  system.diagonal = system.matrix.diagonal();
+  system.links = std::move(links);
+  system.link_weight.assign(system.links.size(), 0.0);
+  if (!system.links.empty())  // in the pattern at weight 0, as the analysis has them
+    system.matrix = SparseMatrix(system.matrix + link_matrix(system.matrix.rows(), system.links, system.link_weight));
+  system.norm = infinity_norm(system.matrix);
   return system;
 }
 
@@ -108,6 +155,59 @@ SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& m
 Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,
                                 const Eigen::VectorXd& divergence, double gradient_weight) {
   return stiffness * divergence.cwiseQuotient(mass) + gradient_weight * divergence;
+}
+
+LowerPattern with_pairs(const LowerPattern& pattern, const std::vector<std::pair<int, int>>& pairs) {
+  if (pairs.empty()) return pattern;
+  std::vector<std::vector<Eigen::Index>> extra(static_cast<size_t>(pattern.size));
+  for (const auto& [v, w] : pairs)
+    if (v != w) extra[std::min(v, w)].push_back(std::max(v, w));
+  LowerPattern merged;
+  merged.size = pattern.size;
+  merged.rows.reserve(pattern.rows.size() + pairs.size());
+  for (Eigen::Index c = 0; c < pattern.size; ++c) {
+    const size_t first = merged.rows.size();
+    merged.rows.insert(merged.rows.end(), pattern.rows.begin() + pattern.column_start[c],
+                       pattern.rows.begin() + pattern.column_start[c + 1]);
+    if (!extra[c].empty()) {
+      merged.rows.insert(merged.rows.end(), extra[c].begin(), extra[c].end());
+      std::sort(merged.rows.begin() + static_cast<long>(first), merged.rows.end());
+      merged.rows.erase(std::unique(merged.rows.begin() + static_cast<long>(first), merged.rows.end()), merged.rows.end());
+    }
+    merged.column_start.push_back(static_cast<Eigen::Index>(merged.rows.size()));
+  }
+  return merged;
+}
+
+SparseMatrix weighted_bilaplacian(const SparseMatrix& stiffness, const SparseMatrix& weighted_stiffness,
+                                  const Eigen::VectorXd& mass, double gradient_weight) {
+  // K_w's pattern is K's, which K·M⁻¹·K's holds: added in place, entry by entry, on the product's pattern.
+  SparseMatrix system = bilaplacian(stiffness, mass, 0.0);
+  bool missing = false;
+#pragma omp parallel for schedule(static) reduction(|| : missing)
+  for (Eigen::Index c = 0; c < weighted_stiffness.outerSize(); ++c) {
+    const int* rows = system.innerIndexPtr() + system.outerIndexPtr()[c];
+    const int* rows_end = system.innerIndexPtr() + system.outerIndexPtr()[c + 1];
+    double* values = system.valuePtr() + system.outerIndexPtr()[c];
+    for (SparseMatrix::InnerIterator it(weighted_stiffness, c); it; ++it) {
+      const int* slot = std::lower_bound(rows, rows_end, static_cast<int>(it.row()));
+      if (slot == rows_end || *slot != it.row()) {
+        missing = true;
+        continue;
+      }
+      values[slot - rows] += gradient_weight * it.value();
+    }
+  }
+  if (missing) throw std::logic_error("the weighted stiffness has an entry the bi-Laplacian lacks");
+  return system;
+}
+
+std::vector<double> seen_face_weights(const Faces& faces, const std::vector<std::uint8_t>& front_visible,
+                                      double hidden) {
+  std::vector<double> weights(static_cast<size_t>(faces.rows()), hidden);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    if (front_visible[faces(f, 0)] || front_visible[faces(f, 1)] || front_visible[faces(f, 2)]) weights[f] = 1.0;
+  return weights;
 }
 
 }  // namespace rilievo

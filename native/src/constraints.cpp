@@ -12,12 +12,6 @@ namespace rilievo {
 
 namespace {
 
-std::vector<int> sorted_unique(std::vector<int> indices) {
-  std::sort(indices.begin(), indices.end());
-  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
-  return indices;
-}
-
 // Each vertex in one set only, attaching before back before connection.
 HandleSets disjoint(const HandleSets& given) {
   HandleSets clean;
@@ -54,8 +48,18 @@ void lift_clusters(std::vector<std::pair<int, double>>& targets, const std::vect
 }  // namespace
 
 Constraints handle_constraints(const Vertices& compressed, const HandleSets& handles, const SurfaceFacts& facts,
-                               const std::vector<std::pair<int, int>>& pairs, const Visibility& visibility,
-                               Method method) {
+                               const std::vector<std::pair<int, int>>& pairs, const std::optional<PartLabels>& linked,
+                               const Visibility& visibility, Method method) {
+  Constraints constraints;
+  constraints.groups = linked ? *linked : facts.pieces;
+  const PartLabels& groups = constraints.groups;
+  // A group of linked parts that no back handle or attaching point holds would float on its
+  // links: its connection handles keep the paper's interpolated targets.
+  std::vector<bool> held(static_cast<size_t>(groups.count), false);
+  for (const auto* set : {&handles.attaching, &handles.back})
+    for (const int v : *set)
+      if (groups.part[v] >= 0) held[groups.part[v]] = true;
+
   const Eigen::VectorXd back_movement = harmonic_movements(compressed, handles.back, handles.attaching);
 
   // Every back handle's movement, attaching points included: the sources for interpolation.
@@ -72,21 +76,26 @@ Constraints handle_constraints(const Vertices& compressed, const HandleSets& han
       targets.emplace_back(handles.back[k], compressed(handles.back[k], 2) + back_movement[k]);
     const Eigen::VectorXd connection_movement =
         interpolate_movements(compressed, handles.connection, sources, source_movement);
-    for (size_t k = 0; k < handles.connection.size(); ++k)
-      targets.emplace_back(handles.connection[k], compressed(handles.connection[k], 2) + connection_movement[k]);
+    for (size_t k = 0; k < handles.connection.size(); ++k) {
+      const int v = handles.connection[k];
+      if (!linked || groups.part[v] < 0 || !held[groups.part[v]])
+        targets.emplace_back(v, compressed(v, 2) + connection_movement[k]);
+    }
   }
 
-  Constraints constraints;
   std::vector<bool> is_constrained(compressed.rows(), false);
   for (const auto& [v, depth] : targets) is_constrained[v] = true;
-  constraints.anchors = fallback_anchors(compressed, facts.pieces, is_constrained);
+  constraints.anchors = fallback_anchors(compressed, groups, is_constrained);
   const Eigen::VectorXd anchor_movement =
       interpolate_movements(compressed, constraints.anchors, sources, source_movement);
   for (size_t k = 0; k < constraints.anchors.size(); ++k)
     targets.emplace_back(constraints.anchors[k], compressed(constraints.anchors[k], 2) + anchor_movement[k]);
-  // Vertices on no face take no part in the surface: they stay where the location put them.
+  // Vertices on no face take no part in the surface: they stay where the location put them,
+  // those on slivers only (left out of the solve, still faces a viewer sees) not behind the plane.
   for (size_t v = 0; v < facts.pieces.part.size(); ++v)
-    if (facts.pieces.part[v] < 0 && !is_constrained[v]) targets.emplace_back(static_cast<int>(v), compressed(v, 2));
+    if (facts.pieces.part[v] < 0 && !is_constrained[v])
+      targets.emplace_back(static_cast<int>(v),
+                           facts.on_input_face[v] ? std::max(compressed(v, 2), 0.0) : compressed(v, 2));
   lift_clusters(targets, handles.connection, pairs, visibility, static_cast<int>(compressed.rows()));
   for (auto& [v, depth] : targets)
     if (visibility.from_front[v]) depth = std::max(depth, 0.0);
@@ -101,9 +110,9 @@ Constraints handle_constraints(const Vertices& compressed, const HandleSets& han
 }
 
 PartSummary summarize_parts(const HandleSets& handles, const Constraints& constraints, const SurfaceFacts& facts,
-                            Method method) {
+                            Method method, const PieceCounts& piece_counts) {
   const PartLabels& input_parts = facts.input_parts;
-  const PartLabels& pieces = facts.pieces;
+  const PartLabels& pieces = constraints.groups;
   std::vector<bool> attached(input_parts.count, false), reached(pieces.count, false), anchored(pieces.count, false);
   const auto mark_attached = [&](const std::vector<int>& vertices) {
     for (const int v : vertices)
@@ -118,7 +127,7 @@ PartSummary summarize_parts(const HandleSets& handles, const Constraints& constr
   std::vector<int> piece_of(input_parts.count, -1);
   for (size_t v = 0; v < input_parts.part.size(); ++v)
     if (input_parts.part[v] >= 0) piece_of[input_parts.part[v]] = pieces.part[v];
-  PartSummary summary{input_parts.count, 0, 0, 0};
+  PartSummary summary{input_parts.count, 0, 0, 0, piece_counts.pieces, piece_counts.seen_from_back, piece_counts.short_of_minimum};
   for (int p = 0; p < input_parts.count; ++p) {
     if (attached[p]) ++summary.attached;
     else if (piece_of[p] >= 0 && reached[piece_of[p]]) ++summary.connected;

@@ -67,8 +67,12 @@ Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, dou
   return enhanced;
 }
 
-FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
-                                 const Vertices& enhanced, const std::vector<double>& face_sign) {
+namespace {
+
+// Corner depths of every face rotated about its centre onto target(f) (any length).
+template <typename Target>
+FaceCorners rotated_corner_depths(const Vertices& compressed, const Faces& faces, const std::vector<double>& face_sign,
+                                  Target&& target_of) {
   const Vertices current = face_normals(compressed, faces, face_sign);
   FaceCorners depths(faces.rows(), 3);
 #pragma omp parallel for schedule(static) if (faces.rows() >= parallel_from)
@@ -76,8 +80,7 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
     const Eigen::Vector3d corners[3] = {compressed.row(faces(f, 0)), compressed.row(faces(f, 1)),
                                         compressed.row(faces(f, 2))};
     const Eigen::Vector3d centre = (corners[0] + corners[1] + corners[2]) / 3.0;
-    const Eigen::Vector3d target =
-        enhanced.row(faces(f, 0)) + enhanced.row(faces(f, 1)) + enhanced.row(faces(f, 2));
+    const Eigen::Vector3d target = target_of(f, Eigen::Vector3d(current.row(f)));
     const Eigen::Vector3d normal = current.row(f);
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
     if (normal.squaredNorm() > 0.5 && target.norm() > 1e-12)
@@ -87,10 +90,28 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
   return depths;
 }
 
+}  // namespace
+
+FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
+                                 const Vertices& enhanced, const std::vector<double>& face_sign) {
+  return rotated_corner_depths(compressed, faces, face_sign, [&](Eigen::Index f, const Eigen::Vector3d&) {
+    return Eigen::Vector3d(enhanced.row(faces(f, 0)) + enhanced.row(faces(f, 1)) + enhanced.row(faces(f, 2)));
+  });
+}
+
+FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& faces, const Vertices& normals,
+                                   const Vertices& enhanced, const std::vector<double>& face_sign) {
+  return rotated_corner_depths(compressed, faces, face_sign, [&](Eigen::Index f, const Eigen::Vector3d& own) {
+    Eigen::Vector3d target = own;
+    for (int k = 0; k < 3; ++k) target += (enhanced.row(faces(f, k)) - normals.row(faces(f, k))).transpose() / 3.0;
+    return target;
+  });
+}
+
 Enhancer::Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params)
     : surface_(surface), face_sign_(face_sign), params_(params) {}
 
-Eigen::VectorXd Enhancer::divergence(const Vertices& compressed, double alpha, double beta) {
+FaceCorners Enhancer::targets(const Vertices& compressed, double compression, double beta) {
   const Faces& faces = surface_.faces();
   const int passes = params_.smoothing_iterations;
   Eigen::VectorXd limit;
@@ -99,13 +120,13 @@ Eigen::VectorXd Enhancer::divergence(const Vertices& compressed, double alpha, d
       model_detail_ = detail_angles(vertex_normals(surface_.normalized, faces, face_sign_), surface_.adjacency, passes);
     limit = params_.detail_limit * *model_detail_;
   }
-  if (!compressed_ || compressed_->alpha != alpha) {
+  if (!compressed_ || compressed_->compression != compression) {
     Vertices normals = vertex_normals(compressed, faces, face_sign_);
     Vertices smoothed = smoothed_normals(normals, surface_.adjacency, passes);
-    compressed_ = Compressed{alpha, std::move(normals), std::move(smoothed)};
+    compressed_ = Compressed{compression, std::move(normals), std::move(smoothed)};
   }
   const Vertices enhanced = enhanced_normals(compressed_->normals, compressed_->smoothed, beta, limit);
-  return corner_divergence(surface_.normalized, faces, target_corner_depths(compressed, faces, enhanced, face_sign_));
+  return enhanced_corner_depths(compressed, faces, compressed_->normals, enhanced, face_sign_);
 }
 
 }  // namespace rilievo

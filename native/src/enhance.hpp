@@ -28,9 +28,17 @@ Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacenc
 Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, double beta,
                           const Eigen::VectorXd& limit = {});
 
-// Target corner depths of every face after rotating it onto its target normal.
+// Target corner depths of every face after rotating it onto its target normal: the normalized
+// sum of its corners' enhanced normals, as the paper has it. Even at β = 1 that is not the
+// face's own normal, so it smooths every face towards its neighbours.
 FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
                                  const Vertices& enhanced, const std::vector<double>& face_sign);
+
+// The same with each face's target normal its own normal turned by what the enhancement did to
+// its corners (the mean of n'_v − n_v over them, `normals` being the unenhanced n): β = 1 keeps
+// every face exactly as it is, and β adds the enhancement's change only.
+FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& faces, const Vertices& normals,
+                                   const Vertices& enhanced, const std::vector<double>& face_sign);
 
 // The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
 // detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's
@@ -40,9 +48,10 @@ class Enhancer {
   // `surface` and `face_sign` (surface.hpp) must outlive it.
   Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params);
 
-  // The target divergence div g for the located surface `compressed` at `alpha`, its detail
-  // enhanced by `beta`.
-  Eigen::VectorXd divergence(const Vertices& compressed, double alpha, double beta);
+  // The target corner depths (the target gradient g) of the located surface `compressed`, made at
+  // compression `compression`, its detail enhanced by `beta`: each face turned from its own
+  // normal by what the enhancement did to its corners.
+  FaceCorners targets(const Vertices& compressed, double compression, double beta);
 
  private:
   const Surface& surface_;
@@ -50,8 +59,8 @@ class Enhancer {
   EnhanceParams params_;
   std::optional<Eigen::VectorXd> model_detail_;  // computed when first needed
   struct Compressed {
-    double alpha = 0.0;
-    Vertices normals, smoothed;  // n and n° at that α
+    double compression = 0.0;
+    Vertices normals, smoothed;  // n and n° at that compression
   };
   std::optional<Compressed> compressed_;
 };

@@ -30,12 +30,17 @@ class OwnCoreOnly {
   int threads_ = 1;
 };
 
-// The analysis of a system's pattern, started on another thread as soon as the pattern is known
-// (ring_pattern gives it from the adjacency, before any value is computed). Until it is taken,
-// the calling thread's parallel loops keep to its own core.
+// The analysis of a system's pattern, started on another thread as soon as the pattern can be
+// made (ring_pattern gives it from the adjacency, before any value is computed): `make_pattern`
+// runs on that thread too. Until the analysis is taken, the calling thread's parallel loops keep
+// to its own core.
 class PendingAnalysis {
  public:
-  explicit PendingAnalysis(LowerPattern pattern);
+  template <typename MakePattern>
+  explicit PendingAnalysis(MakePattern make_pattern)
+      : analysis_(std::async(std::launch::async,
+                             [make = std::move(make_pattern)]() mutable { return CholmodAnalysis(make()); })),
+        beside_(std::make_unique<OwnCoreOnly>()) {}
   CholmodAnalysis take();  // waits for it; once
 
  private:
@@ -52,6 +57,8 @@ class FactorizationCache {
   // x with x[fixed[k]] = fixed_values[k] minimizing ½xᵀAx − bᵀx; `fixed` ascending and unique.
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed, const Eigen::VectorXd& fixed_values);
   int factorizations() const { return factorizations_; }
+  // After the system's values changed (its pattern did not): the analysis still holds.
+  void forget_factorizations() { kept_.clear(); }
 
  private:
   const CholmodAnalysis& analysis();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace rilievo {
 
@@ -27,6 +28,40 @@ Visibility compute_visibility(const Vertices& positions, const Faces& faces, int
   const RasterGrid grid = make_grid(positions, resolution);
   return {visible_from(positions, faces, grid, tolerance, Facing::Back),
           visible_from(positions, faces, grid, tolerance, Facing::Front)};
+}
+
+DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
+                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise) {
+  DepthOrderPins result;
+  const Cover cover = highest_cover(relief, faces);
+  const auto is_fixed = [&](int v) { return std::binary_search(fixed.begin(), fixed.end(), v); };
+  std::map<int, double> lowered, raised, held;
+  for (Eigen::Index v = 0; v < relief.rows(); ++v) {
+    const double gap = cover.height[v] - relief(v, 2);
+    if (!seen[v] || !(gap > tolerance)) continue;
+    ++result.hidden;
+    const int f = cover.face[v];
+    bool lowerable = true;
+    for (int k = 0; k < 3; ++k) lowerable = lowerable && !seen[faces(f, k)] && !is_fixed(faces(f, k));
+    if (lowerable) {
+      for (int k = 0; k < 3; ++k) {
+        const int c = faces(f, k);
+        const double depth = relief(c, 2) - gap - margin;
+        const auto [slot, inserted] = lowered.try_emplace(c, depth);
+        if (!inserted) slot->second = std::min(slot->second, depth);
+      }
+    } else if (!is_fixed(static_cast<int>(v)) && gap <= largest_raise) {
+      const auto [slot, inserted] = raised.try_emplace(static_cast<int>(v), cover.height[v] + margin);
+      if (!inserted) slot->second = std::max(slot->second, cover.height[v] + margin);
+      // The covering face stays where it is, or it would rise with the vertex (often its neighbour).
+      for (int k = 0; k < 3; ++k)
+        if (!is_fixed(faces(f, k))) held.try_emplace(faces(f, k), relief(faces(f, k), 2));
+    }
+  }
+  for (const auto& [v, depth] : raised) lowered.try_emplace(v, depth);  // a vertex lowered and raised stays lowered
+  for (const auto& [v, depth] : held) lowered.try_emplace(v, depth);    // and a raised one is not held back
+  result.pins.assign(lowered.begin(), lowered.end());
+  return result;
 }
 
 Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params) {

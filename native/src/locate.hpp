@@ -36,6 +36,22 @@ Visibility compute_visibility(const Vertices& positions, const Faces& faces, int
 std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& faces, const RasterGrid& grid,
                                        double tolerance, Facing facing);
 
+// What keeps the model's depth order where `relief` lost it: for each vertex in `seen` (seen
+// from the front in the model) that a face not incident to it now covers more than `tolerance`
+// in front, pins (vertex, depth) that show it again. The covering face is lowered below it by
+// pinning its corners that no viewer sees, the gap plus `margin` deeper (hidden surface bends,
+// what is seen keeps its shape); where a corner of it is seen, the vertex is raised to `margin`
+// above it instead, by at most `largest_raise` (a surface far in front is not met by a spike),
+// and the face's corners are pinned where they are (or they would rise with the vertex, often
+// their neighbour). Vertices in `fixed` (ascending) are not pinned again; a vertex asked for
+// twice takes the lower depth (or, raised, the higher).
+struct DepthOrderPins {
+  std::vector<std::pair<int, double>> pins;  // ascending by vertex
+  int hidden = 0;                            // vertices of `seen` the relief hides
+};
+DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
+                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise);
+
 // `positions` are in the normalized frame. The reference point is the front vertex (not a back
 // vertex) of least depth; when every vertex is a back vertex, the deepest vertex overall.
 Location locate(const Vertices& positions, const Faces& faces, const LocateParams& params);

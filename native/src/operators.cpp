@@ -38,7 +38,8 @@ SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces) 
   return cotangent_stiffness(positions, faces, vertex_adjacency(static_cast<int>(positions.rows()), faces));
 }
 
-SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency) {
+SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency,
+                                 const std::vector<double>& face_weights) {
   // The pattern is known before any weight: each edge, and the diagonal of each vertex on one.
   // Filling it in place spares gathering and summing triplets, and the faces' cotangents, the
   // arithmetic, are spread over the cores.
@@ -72,7 +73,7 @@ SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, 
       // The edge opposite corner k joins the other two corners.
       const int i = faces(f, (k + 1) % 3), j = faces(f, (k + 2) % 3);
       if (i == j) continue;  // its four terms cancel
-      const double w = cot(f, k);
+      const double w = face_weights.empty() ? cot(f, k) : face_weights[f] * cot(f, k);
       value[slot(i, j)] -= w;
       value[slot(j, i)] -= w;
       value[diagonal_slot[i]] += w;
@@ -122,6 +123,28 @@ Vertices vertex_normals(const Vertices& positions, const Faces& faces,
   return normals;
 }
 
+Vertices angle_weighted_normals(const Vertices& positions, const Faces& faces) {
+  Vertices normals = Vertices::Zero(positions.rows(), 3);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const Eigen::Vector3d corner[3] = {positions.row(faces(f, 0)), positions.row(faces(f, 1)),
+                                       positions.row(faces(f, 2))};
+    const Eigen::Vector3d cross = (corner[1] - corner[0]).cross(corner[2] - corner[0]);
+    const double longest = std::max({(corner[1] - corner[0]).squaredNorm(), (corner[2] - corner[1]).squaredNorm(),
+                                     (corner[0] - corner[2]).squaredNorm()});
+    if (!(cross.norm() > 1e-10 * longest)) continue;  // its normal would be rounding noise
+    const Eigen::Vector3d unit = cross.normalized();
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d a = corner[(k + 1) % 3] - corner[k], b = corner[(k + 2) % 3] - corner[k];
+      normals.row(faces(f, k)) += std::atan2(a.cross(b).norm(), a.dot(b)) * unit;
+    }
+  }
+  for (Eigen::Index v = 0; v < normals.rows(); ++v) {
+    const double length = normals.row(v).norm();
+    if (length > 1e-300) normals.row(v) /= length;
+  }
+  return normals;
+}
+
 Eigen::VectorXd mean_curvature(const Vertices& positions, const SparseMatrix& stiffness,
                                const Eigen::VectorXd& mass, const Vertices& normals) {
   // K·x is the integrated mean-curvature normal 2·H·n·A, pointing outward on convex surface.
@@ -133,10 +156,11 @@ Eigen::VectorXd mean_curvature(const Vertices& positions, const SparseMatrix& st
 }
 
 Eigen::VectorXd corner_divergence(const Vertices& positions, const Faces& faces,
-                                  const FaceCorners& corner_values) {
+                                  const FaceCorners& corner_values, const std::vector<double>& face_weights) {
   Eigen::VectorXd divergence = Eigen::VectorXd::Zero(positions.rows());
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    const Eigen::Vector3d cot = half_cotangents(positions.row(faces(f, 0)), positions.row(faces(f, 1)),
+    const Eigen::Vector3d cot = (face_weights.empty() ? 1.0 : face_weights[f]) *
+                                half_cotangents(positions.row(faces(f, 0)), positions.row(faces(f, 1)),
                                                 positions.row(faces(f, 2)));
     for (int k = 0; k < 3; ++k) {
       const int ci = (k + 1) % 3, cj = (k + 2) % 3;

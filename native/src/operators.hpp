@@ -16,8 +16,10 @@ using FaceCorners = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;  
 // Cotangent stiffness K (symmetric, positive semi-definite): (K·u)_i = Σ_j w_ij (u_i − u_j).
 // Cotangents of needle and zero-area triangles are bounded, so K is always finite.
 SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces);
-// The same on the faces' adjacency, when it is at hand.
-SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency);
+// The same on the faces' adjacency, when it is at hand; with `face_weights` (one per face, may be
+// empty) each face's terms are scaled by its weight, on the same pattern.
+SparseMatrix cotangent_stiffness(const Vertices& positions, const Faces& faces, const Adjacency& adjacency,
+                                 const std::vector<double>& face_weights = {});
 
 // Lumped (barycentric) vertex areas, floored at a tiny positive value.
 Eigen::VectorXd lumped_mass(const Vertices& positions, const Faces& faces);
@@ -29,14 +31,21 @@ Vertices vertex_normals(const Vertices& positions, const Faces& faces,
 Vertices face_normals(const Vertices& positions, const Faces& faces,
                       const std::vector<double>& face_sign = {});
 
+// Unit vertex normals weighted by each face's corner angle, as Blender and libigl compute them
+// (the standard the quality measures follow). A face whose corners lie on a line (to 1e-10 of
+// its longest edge, squared) has no normal and adds nothing; a vertex on such faces only, or
+// on none, gets the zero vector.
+Vertices angle_weighted_normals(const Vertices& positions, const Faces& faces);
+
 // Mean curvature, positive where the surface is locally convex along its normal.
 Eigen::VectorXd mean_curvature(const Vertices& positions, const SparseMatrix& stiffness,
                                const Eigen::VectorXd& mass, const Vertices& normals);
 
-// Integrated divergence of the gradient field of per-face corner values: Σ_t K_t · f_t. When the
-// corner values agree with a vertex function u, this is exactly K·u.
+// Integrated divergence of the gradient field of per-face corner values: Σ_t K_t · f_t (each
+// face's term scaled by its weight when `face_weights` is given). When the corner values agree
+// with a vertex function u, this is exactly K·u (with the same weights).
 Eigen::VectorXd corner_divergence(const Vertices& positions, const Faces& faces,
-                                  const FaceCorners& corner_values);
+                                  const FaceCorners& corner_values, const std::vector<double>& face_weights = {});
 
 double mean_edge_length(const Vertices& positions, const Faces& faces);
 

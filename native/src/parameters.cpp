@@ -116,6 +116,10 @@ std::vector<Parameter> make_table() {
                               "depth compression ratio, d = α·d̄ (paper eq. 3.1): smaller is flatter"),
                     0.0, 1.0, true),
              [](auto& run) -> auto& { return run.relief.locate.alpha; }));
+  add(stored(described("alpha_sets_depth", Kind::Switch, "alpha sets the depth", "Depth as compress", "", "shape", "",
+                       "the relief rises α × the model's depth in front of the plane, as compress does; off: α only "
+                       "compresses (paper eq. 3.1) and the attachment may leave the relief shallower"),
+             [](auto& run) -> auto& { return run.relief.locate.alpha_sets_depth; }));
   {
     Parameter beta = unset_means(ranged(described("beta", Kind::Number, "beta", "Detail", "β", "shape", "",
                                                   "detail enhancement: auto is 1 when α > 0.6, else 2 (paper 3.4)"),
@@ -156,6 +160,13 @@ std::vector<Parameter> make_table() {
                     1.0, 10000.0),
              [](auto& run) -> auto& { return run.relief.attach.groups; }));
 
+  add(stored(ranged(described("min_attaching", Kind::Integer, "the attaching points per piece", "Attach at least",
+                              "", "handles", "",
+                              "attaching points every piece seen from the back gets at least: its back vertices "
+                              "nearest the plane where the paper's criteria find fewer; 0 = the paper's alone"),
+                    0.0, 10000.0),
+             [](auto& run) -> auto& { return run.relief.attach.minimum_per_part; }));
+
   // Separate parts.
   add(stored(described("connect", Kind::Switch, "connect", "Connect parts", "", "parts", "",
                        "join separate parts with connection handles (paper 3.3)"),
@@ -170,12 +181,25 @@ std::vector<Parameter> make_table() {
     add(stored(epsilon, [](auto& run) -> auto& { return run.relief.connect.epsilon; }));
   }
 
+  add(stored(ranged(described("link_stiffness", Kind::Number, "link stiffness", "Link stiffness", "μ", "parts", "",
+                              "weight of the links that keep touching parts together, relative to the system's "
+                              "diagonal"),
+                    0.0, unbounded, true),
+             [](auto& run) -> auto& { return run.relief.connect.link_stiffness; }));
+
   // The solve.
   add(stored(ranged(described("gradient_weight", Kind::Number, "gradient weight", "Shape hold", "λ", "solve", "",
-                              "weight of the first-order term that holds the large-scale shape; 0 = the paper's pure "
-                              "bi-Laplacian"),
+                              "weight of the first-order term that holds the normals the viewer sees; 0 = the "
+                              "paper's pure bi-Laplacian"),
                     0.0, unbounded),
              [](auto& run) -> auto& { return run.relief.solve.gradient_weight; }));
+  add(stored(ranged(described("hidden_weight", Kind::Number, "hidden weight", "Hidden share", "", "solve", "",
+                              "share of the first-order term on faces no viewer sees: where the attachment bends"),
+                    0.0, 1.0, true),
+             [](auto& run) -> auto& { return run.relief.solve.hidden_weight; }));
+  add(stored(described("keep_depth_order", Kind::Switch, "keep depth order", "Keep depth order", "", "solve", "",
+                       "pin what keeps every vertex the model shows from being hidden in the relief"),
+             [](auto& run) -> auto& { return run.relief.solve.keep_depth_order; }));
   {
     Parameter method = described("method", Kind::Choice, "method", "Method", "", "solve", "",
                                  "the paper's method, or a baseline: compress (and cut at the plane), laplacian "

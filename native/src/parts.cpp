@@ -97,4 +97,61 @@ std::vector<int> fallback_anchors(const Vertices& positions, const PartLabels& p
   return anchors;
 }
 
+std::vector<std::pair<int, int>> unique_pairs(const std::vector<std::pair<int, int>>& pairs) {
+  std::vector<std::pair<int, int>> links;
+  links.reserve(pairs.size());
+  for (const auto& [v, w] : pairs)
+    if (v != w) links.emplace_back(std::min(v, w), std::max(v, w));
+  std::sort(links.begin(), links.end());
+  links.erase(std::unique(links.begin(), links.end()), links.end());
+  return links;
+}
+
+SparseMatrix link_matrix(Eigen::Index n, const std::vector<std::pair<int, int>>& links,
+                         const std::vector<double>& weights) {
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(4 * links.size());
+  for (size_t k = 0; k < links.size(); ++k) {
+    const auto [v, w] = links[k];
+    const double mu = weights[k];
+    entries.emplace_back(v, v, mu), entries.emplace_back(w, w, mu);
+    entries.emplace_back(v, w, -mu), entries.emplace_back(w, v, -mu);
+  }
+  SparseMatrix matrix(n, n);
+  matrix.setFromTriplets(entries.begin(), entries.end());
+  return matrix;
+}
+
+Eigen::VectorXd link_rhs(Eigen::Index n, const std::vector<std::pair<int, int>>& links,
+                         const std::vector<double>& weights, const Eigen::VectorXd& depth) {
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  for (size_t k = 0; k < links.size(); ++k) {
+    const auto [v, w] = links[k];
+    const double pull = weights[k] * (depth[v] - depth[w]);
+    rhs[v] += pull, rhs[w] -= pull;
+  }
+  return rhs;
+}
+
+PartLabels linked_groups(const PartLabels& parts, const std::vector<std::pair<int, int>>& links,
+                         const std::vector<double>& weights) {
+  std::vector<int> root(static_cast<size_t>(parts.count));
+  for (int p = 0; p < parts.count; ++p) root[p] = p;
+  const auto find = [&](int p) {
+    while (root[p] != p) p = root[p] = root[root[p]];
+    return p;
+  };
+  for (size_t k = 0; k < links.size(); ++k) {
+    const int a = parts.part[links[k].first], b = parts.part[links[k].second];
+    if (weights[k] > 0.0 && a >= 0 && b >= 0) root[find(a)] = find(b);
+  }
+  std::vector<int> label(static_cast<size_t>(parts.count), -1);
+  PartLabels groups;
+  for (int p = 0; p < parts.count; ++p)
+    if (label[find(p)] < 0) label[find(p)] = groups.count++;
+  groups.part.resize(parts.part.size());
+  for (size_t v = 0; v < parts.part.size(); ++v) groups.part[v] = parts.part[v] < 0 ? -1 : label[find(parts.part[v])];
+  return groups;
+}
+
 }  // namespace rilievo

@@ -7,11 +7,13 @@
 #include "attachment_system.hpp"
 #include "back_handles.hpp"
 #include "constraints.hpp"
+#include "depth_fit.hpp"
 #include "enhance.hpp"
 #include "factorization_cache.hpp"
 #include "locate.hpp"
 #include "parts.hpp"
 #include "quality.hpp"
+#include "raster.hpp"
 #include "stage.hpp"
 #include "surface.hpp"
 
@@ -20,14 +22,22 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <future>
 #include <optional>
 #include <set>
 #include <string>
 
 namespace rilievo {
 
+namespace {
+
+using Pairs = std::vector<std::pair<int, int>>;
+
+}  // namespace
+
 // What a run keeps, by how long it lives. Every stage works on the welded surface (surface.hpp);
-// the input's own vertices come back only in finish().
+// the input's own vertices come back only in measure() and finish().
 struct ReliefSolver::State {
   // What the run was given.
   Mesh mesh;
@@ -37,25 +47,35 @@ struct ReliefSolver::State {
   // What the mesh and the view make (stages frame and locate): the same for every re-solve.
   Surface surface;
   SurfaceFacts facts;
-  Location location;   // its positions at the current α
+  MeshHygiene hygiene;
+  // The connection pairs and the system's analysis, worked out on the other core while this one
+  // runs the stages before the first solve (declared after what they read: destroyed first).
+  std::optional<std::shared_future<Pairs>> pending_pairs;
+  std::optional<PendingAnalysis> pending_analysis;
+  std::optional<Pairs> connection_pairs;
+  Location location;   // its positions at the current compression
   Vertices reference;  // the normalized surface translated so the reference point is at z = 0
+  std::vector<std::uint8_t> seen;  // what the viewer sees of the model, by ray casting
   std::optional<QualityReference> compared_with;
   std::optional<AttachmentSystem> system;            // none for the compress baseline
   std::optional<FactorizationCache> factorizations;  // of the system, for every fixed set
   std::optional<Enhancer> enhancer;
-  std::optional<std::vector<std::pair<int, int>>> connection_pairs;  // the mesh's: found when first needed
 
   // What the handle set makes, in surface vertices.
   HandleSets handles;
+  PieceCounts piece_counts;
   Constraints constraints;
 
   // The last solve, and the relief it gives.
-  Eigen::VectorXd divergence;
+  double compression = 0.0;  // of the location the handles' targets were made from
+  Divergences divergences;
+  Eigen::VectorXd rhs;
   Attachment attachment;  // for the compress baseline, its cut depths alone
   Relief relief;
   std::chrono::steady_clock::time_point started;
 
   bool solves() const { return params.method != Method::Compress; }
+  bool links_parts() const { return solves() && params.connect.enabled && params.method != Method::AttachOnly; }
   template <typename Work>
   void stage(const std::string& name, Work&& work) {
     run_stage(name, progress, estimate_run(mesh.vertices.rows()).peak_bytes, relief.seconds, work);
@@ -66,9 +86,15 @@ struct ReliefSolver::State {
   void locate_model();
   void select_handles(const std::optional<HandleSets>& given);
   void deform_and_finish(Measure measured);  // what a change of α, β or handles redoes
+  void compress_by(double factor);
+  void set_targets();
+  void enhance();
+  void solve(bool depth_order);  // from the location's guards
+  AttachOptions attach_options(bool depth_order) const;
+  void fit_depth();  // solves again at the compression that gives α's depth
   void measure();
   void finish();
-  const std::vector<std::pair<int, int>>& pairs();
+  const Pairs& pairs();  // waits for them the first time
 };
 
 void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
@@ -84,17 +110,28 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
 
 void ReliefSolver::State::prepare() {
   surface = make_surface(mesh, params.frame);
-  if (solves()) {
-    // The system's ordering (on large meshes METIS, single-threaded, as long as a factorization)
-    // needs its pattern only, which the adjacency gives: it starts first and runs on the other
-    // core while this one assembles the system and the stages after it do their work.
-    std::optional<PendingAnalysis> analysis;
-    if (params.solve.backend == SolveBackend::Fast)
-      analysis.emplace(ring_pattern(surface.adjacency, system_rings(params.method)));
-    system = attachment_system(surface, params.method, params.solve.gradient_weight);
-    factorizations.emplace(system->matrix, std::move(analysis));
-  }
   facts = surface_facts(surface, mesh, params.connect);
+  if (solves() && params.solve.backend == SolveBackend::Fast) {
+    // The system's ordering (on large meshes METIS, single-threaded, as long as a factorization)
+    // needs its pattern only, which the adjacency gives, and the connection pairs when parts are
+    // linked: both start first, on the other core, while this one does the stages up to the solve.
+    std::promise<Pairs> found;
+    pending_pairs = found.get_future().share();
+    pending_analysis.emplace([this, found = std::move(found), linked = links_parts(),
+                              rings = system_rings(params.method)]() mutable {
+      try {
+        Pairs pairs = connection_handles(surface.normalized, facts.input_parts, facts.epsilon);
+        LowerPattern pattern = ring_pattern(surface.adjacency, rings);
+        if (linked) pattern = with_pairs(pattern, pairs);
+        found.set_value(std::move(pairs));
+        return pattern;
+      } catch (...) {
+        found.set_exception(std::current_exception());
+        throw;
+      }
+    });
+  }
+  hygiene = surface_hygiene(surface, mesh);
   if (solves()) enhancer.emplace(surface, facts.face_sign, params.enhance);
 }
 
@@ -104,13 +141,25 @@ void ReliefSolver::State::locate_model() {
     if (facts.pieces.part[v] < 0) location.visibility.from_back[v] = location.visibility.from_front[v] = 0;
   reference = surface.normalized;
   reference.col(2) = location.depth;
-  // What the quality measures compare with, rasterized now, while the system's ordering still
-  // runs on the other core, rather than after the solve.
-  compared_with = quality_reference(reference, surface.faces(), facts.face_sign);
+  // What the quality measures compare with, found now, while the system's ordering still runs on
+  // the other core, rather than after the solve; on the input's own vertices and faces, as the
+  // files are.
+  if (solves()) seen = visible_by_rays(reference, surface.faces(), ray_offset, Facing::Front);
+  compared_with = quality_reference(surface.on_input(reference), mesh.faces,
+                                    surface.same_as(mesh) ? seen : std::vector<std::uint8_t>{});
+  if (solves()) {
+    // Weighted by what the viewer sees, so assembled once that is known.
+    system = attachment_system(surface, params.method, params.solve, location.visibility.from_front,
+                               links_parts() ? unique_pairs(pairs()) : Pairs{});
+    factorizations.emplace(system->matrix, std::move(pending_analysis));
+    pending_analysis.reset();
+  }
 }
 
-const std::vector<std::pair<int, int>>& ReliefSolver::State::pairs() {
-  if (!connection_pairs) connection_pairs = connection_handles(surface.normalized, facts.input_parts, facts.epsilon);
+const Pairs& ReliefSolver::State::pairs() {
+  if (!connection_pairs)
+    connection_pairs = pending_pairs ? pending_pairs->get()
+                                     : connection_handles(surface.normalized, facts.input_parts, facts.epsilon);
   return *connection_pairs;
 }
 
@@ -137,7 +186,14 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
   stage("connect", [&] {
     // The pairs are found even when they are not used, so the quality report can show what
     // happens to them without connection handles.
-    const auto& paired = pairs();
+    const Pairs& paired = pairs();
+    if (params.attach.minimum_per_part > 0) {
+      // Every piece that stands on its own (a part, with those it touches when parts are joined)
+      // and is seen from the back is attached at a few points at least.
+      const Pairs touching = params.connect.enabled ? unique_pairs(paired) : Pairs{};
+      const PartLabels pieces = linked_groups(facts.pieces, touching, std::vector<double>(touching.size(), 1.0));
+      piece_counts = attach_every_piece(compressed, pieces, location.visibility, back_handles, params.attach, handles);
+    }
     if (!params.connect.enabled) return;
     std::set<int> taken(handles.back.begin(), handles.back.end());
     taken.insert(handles.attaching.begin(), handles.attaching.end());
@@ -149,19 +205,16 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
 }
 
 void ReliefSolver::State::deform_and_finish(Measure measured) {
+  compress_by(params.locate.alpha);
   if (solves()) {
-    stage("targets", [&] {
-      constraints = handle_constraints(location.positions, handles, facts, pairs(), location.visibility, params.method);
-      relief.parts = summarize_parts(handles, constraints, facts, params.method);
-    });
-    stage("enhance", [&] {
-      relief.beta = resolved_beta(params.enhance, params.locate.alpha);
-      divergence = enhancer->divergence(location.positions, params.locate.alpha, relief.beta);
-    });
-    stage("solve", [&] {
-      attachment = attach(*factorizations, *system, system->rhs(divergence), constraints, location,
-                          params.solve.max_guard_rounds);
-    });
+    stage("targets", [&] { set_targets(); });
+    stage("enhance", [&] { enhance(); });
+    // With α setting the depth, the search's solves need the height only: the depth order is
+    // kept once, at the compression found.
+    stage("solve", [&] { solve(!params.locate.alpha_sets_depth); });
+    relief.depth_solves = 0;
+    relief.depth_correction = 1.0;
+    if (params.locate.alpha_sets_depth) stage("depth_fit", [&] { fit_depth(); });
   } else {
     attachment = {};
     attachment.depth = location.positions.col(2).cwiseMax(0.0);  // compressed and cut at the plane
@@ -175,18 +228,99 @@ void ReliefSolver::State::deform_and_finish(Measure measured) {
   finish();
 }
 
+void ReliefSolver::State::compress_by(double factor) {
+  compression = factor;
+  location.positions.col(2) = factor * location.depth;
+}
+
+void ReliefSolver::State::set_targets() {
+  const bool linked = links_parts() && !system->links.empty();
+  if (linked) {
+    // Touching parts are linked where a connection handle is: μ·(d_v − d_w − c)² keeps each
+    // pair's depth difference, so the parts move together wherever the solve takes them, where
+    // the paper fixes both at the inverse-distance mean of the back handles' movements (which
+    // bends the parts between handles that move differently).
+    std::vector<bool> connection(static_cast<size_t>(surface.size()), false);
+    for (const int v : handles.connection) connection[v] = true;
+    std::vector<double> weights(system->links.size(), 0.0);
+    for (size_t k = 0; k < weights.size(); ++k) {
+      const auto [v, w] = system->links[k];
+      if (connection[v] || connection[w])
+        weights[k] = params.connect.link_stiffness * 0.5 * (system->diagonal[v] + system->diagonal[w]);
+    }
+    if (system->set_link_weights(weights)) factorizations->forget_factorizations();
+  }
+  constraints = handle_constraints(
+      location.positions, handles, facts, pairs(),
+      linked ? std::optional<PartLabels>(linked_groups(facts.pieces, system->links, system->link_weight)) : std::nullopt,
+      location.visibility, params.method);
+  relief.parts = summarize_parts(handles, constraints, facts, params.method, piece_counts);
+}
+
+void ReliefSolver::State::enhance() {
+  relief.beta = resolved_beta(params.enhance, params.locate.alpha);
+  divergences = system->divergences(surface, enhancer->targets(location.positions, compression, relief.beta));
+}
+
+AttachOptions ReliefSolver::State::attach_options(bool depth_order) const {
+  AttachOptions options;
+  options.max_rounds = params.solve.max_guard_rounds;
+  if (depth_order && params.solve.keep_depth_order)
+    options.depth_order.emplace(DepthOrder{surface.faces(), seen, handles.connection, facts.mean_edge});
+  return options;
+}
+
+void ReliefSolver::State::solve(bool depth_order) {
+  rhs = system->rhs(divergences, location.positions.col(2));
+  attachment = attach(*factorizations, *system, rhs, constraints, location, attach_options(depth_order));
+}
+
+// α's depth is what `compress` gives at α: α times the model's depth in front of the plane. The
+// attachment moves the back onto the plane and takes the front with it, so the relief made at
+// compression α is shallower; the search solves again at other compressions (same handles, same
+// factorizations) until its height is within 1 %, and the rest is closed by scaling the depths
+// (the plane and the attaching points stay at 0). Always from α, so a re-solve ends where a
+// fresh run does.
+void ReliefSolver::State::fit_depth() {
+  const double target = params.locate.alpha * location.depth.maxCoeff();
+  if (target > 0.0) {
+    const DepthSearch search = search_compression(
+        [&](double c) {
+          compress_by(c);
+          set_targets();
+          enhance();
+          solve(false);
+          return attachment.depth.maxCoeff();
+        },
+        compression, attachment.depth.maxCoeff(), target, DepthSearchParams{});
+    relief.depth_solves = search.solves;
+  }
+  const Attachment searched = std::move(attachment);
+  attachment = attach(*factorizations, *system, rhs, constraints, location, attach_options(true), &searched);
+  if (!(target > 0.0)) return;
+  // A compression that falls short even at its largest is not made up by stretching more.
+  relief.depth_correction = std::clamp(target / std::max(attachment.depth.maxCoeff(), 1e-300), 0.95, 1.05);
+  attachment.depth *= relief.depth_correction;
+}
+
 void ReliefSolver::State::measure() {
   Vertices relief_normalized = surface.normalized;
   relief_normalized.col(2) = attachment.depth;
   // The compress baseline flattens what lies behind the plane onto it: that is its cut.
   const Eigen::VectorXd uncut = solves() ? attachment.depth : Eigen::VectorXd(location.positions.col(2));
-  const QualityInputs inputs{reference,          relief_normalized,
-                             uncut,              surface.faces(),
-                             location.visibility.from_front, facts.face_sign,
-                             location.raster_resolution, visibility_tolerance(facts.mean_edge)};
-  relief.quality = rilievo::measure_quality(inputs, *compared_with);
+  // Measured on the input's own vertices and faces, as the files are.
+  const Vertices input_reference = surface.on_input(reference), input_relief = surface.on_input(relief_normalized);
+  Eigen::VectorXd input_uncut(input_relief.rows());
+  for (Eigen::Index v = 0; v < input_uncut.size(); ++v) input_uncut[v] = uncut[surface.weld.representative[v]];
+  relief.quality = rilievo::measure_quality({input_reference, input_relief, input_uncut, mesh.faces}, *compared_with);
   relief.quality.connection_stretch = connection_stretch(relief_normalized, pairs(), facts.epsilon);
-  if (solves()) relief.quality.cusp_share = cusp_share(system->stiffness, divergence, attachment.depth, attachment.fixed);
+  if (solves()) {
+    // Linked vertices are held too (softly): a first-order solve leaves residual there as well.
+    std::vector<int> held = attachment.fixed;
+    for (size_t k = 0; k < system->links.size(); ++k)
+      if (system->link_weight[k] > 0.0) held.push_back(system->links[k].first), held.push_back(system->links[k].second);
+    relief.quality.cusp_share = cusp_share(system->stiffness, divergences.plain, attachment.depth, sorted_unique(held));
+  }
 }
 
 void ReliefSolver::State::finish() {
@@ -198,7 +332,7 @@ void ReliefSolver::State::finish() {
     const int w = surface.weld.representative[v];
     relief_normalized(v, 2) = attachment.depth[w];
     input_reference(v, 2) = reference(w, 2);
-    located(v, 2) = location.positions(w, 2);
+    located(v, 2) = params.locate.alpha * location.depth[w];  // the initial location, at α
   }
   relief.vertices = from_normalized(frame, relief_normalized, location.reference_z, params.output_frame);
   relief.located = from_normalized(frame, located, location.reference_z, params.output_frame);
@@ -208,8 +342,12 @@ void ReliefSolver::State::finish() {
                     surface.to_input(handles.connection)};
   relief.anchors = surface.to_input(constraints.anchors);
   relief.guards = surface.to_input(attachment.guards);
+  std::vector<int> raised;
+  for (const auto& [v, depth] : attachment.raised) raised.push_back(v);
+  relief.raised = surface.to_input(raised);
   relief.guard_rounds = attachment.rounds;
   relief.residual = attachment.residual;
+  relief.compression = compression;
   relief.params = params;
   relief.epsilon = facts.epsilon / frame.scale;
   if (!solves()) relief.beta = resolved_beta(params.enhance, params.locate.alpha);
@@ -219,7 +357,7 @@ void ReliefSolver::State::finish() {
   relief.input.welded_vertices = surface.weld.merged;
   relief.input.depth_extent =
       (surface.normalized.col(2).maxCoeff() - surface.normalized.col(2).minCoeff()) / frame.scale;
-  relief.input.hygiene = facts.hygiene;
+  relief.input.hygiene = hygiene;
   if (relief.parts.total == 0) relief.parts.total = facts.input_parts.count;
   relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
@@ -259,7 +397,6 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   try {
-    s.location.positions.col(2) = alpha * s.location.depth;
     s.deform_and_finish(measure);
   } catch (...) {
     rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
@@ -272,6 +409,7 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   try {
+    s.compress_by(s.params.locate.alpha);
     if (s.solves()) s.select_handles(handles);
     s.deform_and_finish(measure);
   } catch (...) {

@@ -6,6 +6,7 @@
 // relief's own mesh is (open, multi-part, overlapping parts), which a Boolean union of the raw
 // relief with a slab cannot promise. What it gives up is every undercut: the solid is what a
 // three-axis mill or a print seen from the front makes of the relief.
+#include "depth_fit.hpp"
 #include "png_image.hpp"
 #include "raster.hpp"
 #include "stage.hpp"
@@ -53,33 +54,19 @@ DepthFit fit_depth(ReliefSolver& solver, double depth) {
   const std::optional<double> beta = solver.relief().params.enhance.beta;
   const auto height = [](const Relief& r) { return r.vertices.col(2).maxCoeff(); };
 
-  // Height grows with α (not strictly: auto β steps at α = 0.6, and the active set may change):
-  // regula falsi on f(α) = height − depth with the Illinois correction, inside a bracket that
-  // falls back to bisection; before the bracket closes, a proportional step.
-  constexpr double tolerance = 5e-4;
+  // Each re-solve fits its own depth to its α already (unless α only compresses), so the height
+  // is nearly proportional to α and the search ends in a step or two.
+  DepthSearchParams search_params;
+  search_params.tolerance = 5e-4;
+  search_params.max_solves = 16;
+  search_params.max_compression = 1.0;  // the most the model gives
+  const double start = solver.relief().params.locate.alpha;
+  const DepthSearch search = search_compression(
+      [&](double alpha) { return height(solver.resolve_alpha(alpha, beta, Measure::ReliefOnly)); }, start,
+      height(solver.relief()), depth, search_params);
   DepthFit fit;
-  double alpha = solver.relief().params.locate.alpha, h = height(solver.relief()), f = h - depth;
-  double low = 0.0, f_low = -depth, high = 1.0;
-  std::optional<double> f_high;
-  int kept_side = 0;  // which end the last step replaced: −1 low, +1 high
-  for (int step = 0; step < 16 && std::abs(f) > tolerance * depth; ++step) {
-    if (f < 0.0) {
-      if (alpha >= 1.0) break;  // the most the model gives
-      low = alpha, f_low = f;
-      if (kept_side == -1 && f_high) *f_high *= 0.5;
-      kept_side = -1;
-    } else {
-      high = alpha, f_high = f;
-      if (kept_side == 1) f_low *= 0.5;
-      kept_side = 1;
-    }
-    double next = f_high ? low - f_low * (high - low) / (*f_high - f_low) : std::min(1.0, alpha * depth / std::max(h, 1e-300));
-    if (!(next > low && (next < high || (!f_high && next == 1.0)))) next = 0.5 * (low + high);
-    alpha = next;
-    h = height(solver.resolve_alpha(alpha, beta, Measure::ReliefOnly));
-    f = h - depth;
-    ++fit.solves;
-  }
+  fit.solves = search.solves;
+  const double alpha = search.compression, h = search.height;
   fit.correction = depth / h;
   require(fit.correction < 1.05, "the relief rises at most " + number(h) + " above the plane (at alpha = 1); a depth of " +
                                      number(depth) + " would exaggerate it");

@@ -1,6 +1,5 @@
 #include "quality.hpp"
 
-#include "locate.hpp"
 #include "raster.hpp"
 
 #include <algorithm>
@@ -29,8 +28,10 @@ std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& 
   return pixels;
 }
 
-QualityReference quality_reference(const Vertices& reference, const Faces& faces, const std::vector<double>& face_sign) {
-  QualityReference made{vertex_normals(reference, faces, face_sign), make_grid(reference, 512), {}};
+QualityReference quality_reference(const Vertices& reference, const Faces& faces,
+                                   std::vector<std::uint8_t> front_visible) {
+  if (front_visible.empty()) front_visible = visible_by_rays(reference, faces, ray_offset, Facing::Front);
+  QualityReference made{angle_weighted_normals(reference, faces), std::move(front_visible), make_grid(reference, 512), {}};
   made.normal_map = normal_map(reference, faces, made.normals, made.grid);
   return made;
 }
@@ -38,13 +39,11 @@ QualityReference quality_reference(const Vertices& reference, const Faces& faces
 Quality measure_quality(const QualityInputs& in, const QualityReference& reference) {
   Quality quality;
   const Vertices& reference_normals = reference.normals;
-  const Vertices relief_normals = vertex_normals(in.relief, in.faces, in.face_sign);
+  const Vertices relief_normals = angle_weighted_normals(in.relief, in.faces);
   // The two rasterizations of the relief are independent: one runs on the other core. Only the
   // viewer's side of its visibility is measured.
-  auto front_visible_task = std::async(std::launch::async, [&] {
-    return visible_from(in.relief, in.faces, make_grid(in.relief, in.visibility_resolution), in.visibility_tolerance,
-                        Facing::Front);
-  });
+  auto front_visible_task =
+      std::async(std::launch::async, [&] { return visible_by_rays(in.relief, in.faces, ray_offset, Facing::Front); });
   const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
   const std::vector<std::uint8_t> relief_front_visible = front_visible_task.get();
   const auto& reference_map = reference.normal_map;
@@ -52,17 +51,20 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
   const double cut_depth = -1e-3 * (hi - lo).norm();
 
   double angle_sum = 0.0;
-  int visible = 0, kept = 0, cut = 0;
+  int visible = 0, angled = 0, kept = 0, cut = 0;
   for (Eigen::Index v = 0; v < in.reference.rows(); ++v) {
-    if (!in.front_visible[v]) continue;
+    if (!reference.front_visible[v]) continue;
     ++visible;
-    const double cosine = std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0);
-    angle_sum += std::acos(cosine);
+    // A vertex whose faces have no normal (all degenerate) has no angle to measure.
+    if (reference_normals.row(v).squaredNorm() > 0.5 && relief_normals.row(v).squaredNorm() > 0.5) {
+      angle_sum += std::acos(std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0));
+      ++angled;
+    }
     kept += relief_front_visible[v];
     cut += in.uncut_depth[v] < cut_depth;
   }
   if (visible > 0) {
-    quality.mna_deg = angle_sum / visible * 180.0 / M_PI;
+    quality.mna_deg = angled > 0 ? angle_sum / angled * 180.0 / M_PI : 0.0;
     quality.front_visible_kept = static_cast<double>(kept) / visible;
     quality.front_cut = static_cast<double>(cut) / visible;
   }

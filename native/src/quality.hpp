@@ -10,27 +10,33 @@
 
 namespace rilievo {
 
+// Everything on the input's own vertices and faces (as written: seams not welded, slivers
+// kept), the way Blender or libigl would measure the files.
 struct QualityInputs {
   const Vertices& reference;  // input after rotation and translation, before compression
   const Vertices& relief;
   const Eigen::VectorXd& uncut_depth;  // depth before a cut at the plane (the compress baseline's)
   const Faces& faces;
-  const std::vector<std::uint8_t>& front_visible;  // of the reference
-  const std::vector<double>& face_sign;
-  int visibility_resolution;
-  double visibility_tolerance;
 };
 
-// What the relief is compared with: the reference's vertex normals and front-view normal map
-// (512 px on the longest side), the same for every re-solve of one mesh and view.
+// A ray cast from a vertex towards the viewer starts this far off the surface (normalized units,
+// the longest side is 1): a face nearer in front than that does not hide it.
+constexpr double ray_offset = 1e-5;
+
+// What the relief is compared with: the reference's vertex normals (weighted by corner angle),
+// the vertices a ray cast sees from the front, and its front-view normal map (512 px on the
+// longest side), the same for every re-solve of one mesh and view.
 struct QualityReference {
   Vertices normals;
+  std::vector<std::uint8_t> front_visible;
   RasterGrid grid;
   std::vector<Eigen::Vector3f> normal_map;
 };
-QualityReference quality_reference(const Vertices& reference, const Faces& faces, const std::vector<double>& face_sign);
+// `front_visible`, when given, is visible_by_rays(reference, faces, ray_offset, Facing::Front) already.
+QualityReference quality_reference(const Vertices& reference, const Faces& faces,
+                                   std::vector<std::uint8_t> front_visible = {});
 
-// All measures but cusp_share.
+// All measures but cusp_share and connection_stretch.
 Quality measure_quality(const QualityInputs& inputs, const QualityReference& reference);
 
 // Front-view normal map, normals mapped to [0, 1]; pixels no face covers stay at −1.

@@ -41,6 +41,22 @@ DepthBuffer rasterize(const Vertices& positions, const Faces& faces, const Raste
 std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Faces& faces,
                                            const DepthBuffer& buffer, double tolerance);
 
+// Visibility as a ray cast gives it: a vertex is hidden when a face not incident to it covers
+// its exact x–y position more than `tolerance` in front of it, every face tested (through a
+// grid of cells that lists the faces over each), so no face is missed however small it is.
+// Vertices on no face are not visible. Agrees with casting a ray from each vertex towards the
+// viewer, started `tolerance` off the surface, as Blender's BVHTree.ray_cast does.
+std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
+                                          Facing facing);
+
+// Per vertex, the highest depth at its x–y position of a face not incident to it (−∞ where no
+// face is over it) and that face (−1): what hides it from the front, and by how much.
+struct Cover {
+  Eigen::VectorXd height;
+  std::vector<int> face;
+};
+Cover highest_cover(const Vertices& positions, const Faces& faces);
+
 // Barycentric coordinates of (x, y) in face `f`'s x–y projection (may lie outside [0, 1]).
 Eigen::Vector3d barycentric_xy(const Vertices& positions, const Faces& faces, int f, double x,
                                double y);

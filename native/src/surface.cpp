@@ -11,9 +11,17 @@ std::vector<int> Surface::to_input(const std::vector<int>& surface_vertices) con
   std::vector<int> input;
   input.reserve(surface_vertices.size());
   for (const int v : surface_vertices) input.push_back(weld.first[v]);
-  std::sort(input.begin(), input.end());
-  input.erase(std::unique(input.begin(), input.end()), input.end());
-  return input;
+  return sorted_unique(std::move(input));
+}
+
+Vertices Surface::on_input(const Vertices& surface_rows) const {
+  Vertices rows(static_cast<Eigen::Index>(weld.representative.size()), surface_rows.cols());
+  for (size_t v = 0; v < weld.representative.size(); ++v) rows.row(static_cast<Eigen::Index>(v)) = surface_rows.row(weld.representative[v]);
+  return rows;
+}
+
+bool Surface::same_as(const Mesh& mesh) const {
+  return weld.merged == 0 && faces().rows() == mesh.faces.rows() && faces() == mesh.faces;
 }
 
 Surface make_surface(const Mesh& mesh, const FrameParams& frame) {
@@ -39,7 +47,6 @@ MeshHygiene surface_hygiene(const Surface& surface, const Mesh& mesh) {
 
 SurfaceFacts surface_facts(const Surface& surface, const Mesh& mesh, const ConnectParams& connect) {
   SurfaceFacts facts;
-  facts.hygiene = surface_hygiene(surface, mesh);
   const int n = surface.size();
   facts.pieces = label_parts(n, surface.faces());
   // The input's parts, carried to the surface vertex each input vertex was welded into.
@@ -50,6 +57,9 @@ SurfaceFacts surface_facts(const Surface& surface, const Mesh& mesh, const Conne
     if (own.part[v] >= 0 && facts.input_parts.part[surface.weld.representative[v]] < 0)
       facts.input_parts.part[surface.weld.representative[v]] = own.part[v];
   facts.face_sign = outward_face_signs(surface.normalized, surface.faces(), facts.pieces.part, facts.pieces.count);
+  facts.on_input_face.assign(static_cast<size_t>(n), false);
+  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) facts.on_input_face[surface.weld.representative[mesh.faces(f, k)]] = true;
   facts.mean_edge = mean_edge_length(surface.normalized, surface.faces());
   facts.epsilon = connect.epsilon ? *connect.epsilon * surface.frame.scale : facts.mean_edge;
   return facts;

@@ -26,19 +26,23 @@ struct Surface {
   int size() const { return static_cast<int>(weld.surface.vertices.rows()); }
   // The first input vertex at each surface vertex, ascending: what the caller's handle sets name.
   std::vector<int> to_input(const std::vector<int>& surface_vertices) const;
+  // Per input vertex, the row of its surface vertex.
+  Vertices on_input(const Vertices& surface_rows) const;
+  // Whether the input's own vertices and faces are the surface's (nothing welded, nothing left out).
+  bool same_as(const Mesh& mesh) const;
 };
 
 // Throws InputError when no surface is left (every face degenerate, or no area at all).
 Surface make_surface(const Mesh& mesh, const FrameParams& frame);
 
-// What else the mesh alone says: its pieces and parts, their orientation, its scale, its hygiene.
+// What else the mesh alone says: its pieces and parts, their orientation, its scale.
 struct SurfaceFacts {
   PartLabels pieces;       // connected pieces of the welded surface: each needs a constraint
   PartLabels input_parts;  // the input's own parts, per surface vertex: what connection handles join
   std::vector<double> face_sign;  // ±1 per face: outward normals for parts stored inside out
+  std::vector<bool> on_input_face;  // per surface vertex: a corner of an input face (slivers too)
   double mean_edge = 0.0;  // normalized units
   double epsilon = 0.0;    // connection distance, normalized units
-  MeshHygiene hygiene;
 };
 
 SurfaceFacts surface_facts(const Surface& surface, const Mesh& mesh, const ConnectParams& connect);

@@ -80,4 +80,10 @@ PartLabels label_parts(int vertex_count, const Faces& faces) {
   return labels_of(sets, on_edge);
 }
 
+std::vector<int> sorted_unique(std::vector<int> indices) {
+  std::sort(indices.begin(), indices.end());
+  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
+  return indices;
+}
+
 }  // namespace rilievo

@@ -42,4 +42,7 @@ struct PartLabels {
 
 PartLabels label_parts(int vertex_count, const Faces& faces);
 
+// The indices sorted, each once: how every stage keeps a vertex set.
+std::vector<int> sorted_unique(std::vector<int> indices);
+
 }  // namespace rilievo

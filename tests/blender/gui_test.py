@@ -247,7 +247,8 @@ def run_ended_early(how):
             step["name"] = "ending"
             return 0.1
         job = step["job"]
-        if not job.done:
+        # Done is the worker's end; the modal operator applies its result on its next timer tick.
+        if not (job.done and job.handled):
             if time.monotonic() - step["ended_at"] > 60:
                 fail(f"{how}: the worker was still running a minute later")
                 return next_test()

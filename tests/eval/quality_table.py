@@ -2,8 +2,10 @@
 """Quality table: the method and every baseline on a set of meshes, at alpha = 0.7 and 0.35.
 
 Drives the rilievo CLI (one process per run, reports read back as JSON) and writes a Markdown
-table with the paper's Table 1 as reference rows, then checks what the method must show
-against the baselines. Standard library only.
+table with the paper's Table 1 as reference rows, then checks what the method must show against
+compress (issue 16: mNA within 0.5 degrees or better, depth at least 0.9 of compress's,
+front_visible_kept at least 0.995, nothing cut, every piece seen from the back attached at four
+points at least) and the parts kept together. Standard library only.
 
     tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out docs/quality.md
 
@@ -69,8 +71,8 @@ def collect(cli, meshes, jobs, workdir):
 
 def table(meshes, results):
     lines = ["| mesh | vertices | parts | α | method | mNA (°) | PSNR (dB) | front visible kept | front cut "
-             "| depth ratio | attaching | connection stretch (ε) | seconds |",
-             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| depth ratio | attaching | pieces seen from the back / short | connection stretch (ε) | seconds |",
+             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, _, _, kind in meshes:
         for alpha in ALPHAS:
             for method in methods_for(kind):
@@ -80,40 +82,52 @@ def table(meshes, results):
                     f"| {name} | {r['input']['vertices']} | {r['input']['parts']} | {alpha} | {method} "
                     f"| {q['mna_deg']:.2f} | {q['normal_psnr_db']:.2f} | {q['front_visible_kept']:.4f} "
                     f"| {q['front_cut']:.4f} | {q['depth_ratio']:.3f} | {len(r['handles']['attaching'])} "
+                    f"| {r['parts'].get('pieces_seen_from_back', 0)} / {r['parts'].get('pieces_short', 0)} "
                     f"| {q['connection_stretch']:.2f} | {r['seconds']['total']:.2f} |")
     for label, alpha, mna, psnr in PAPER_ROWS:
-        lines.append(f"| {label} | 23k | | {alpha} | | {mna:.2f} | {psnr:.2f} | | | | | | |")
+        lines.append(f"| {label} | 23k | | {alpha} | | {mna:.2f} | {psnr:.2f} | | | | | | | |")
     return "\n".join(lines) + "\n"
 
 
 def checks(meshes, results):
-    """What the method must show against the baselines; returns (passed, failed) lines."""
+    """What the method must show against compress (issue 16); returns (passed, failed, summary)."""
     passed, failed = [], []
+    tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "runs": 0}
 
     def check(ok, text):
         (passed if ok else failed).append(("ok    " if ok else "LOSES ") + text)
+        return ok
 
     for name, _, _, kind in meshes:
-        paper = {a: results[(name, "paper", a)]["quality"] for a in ALPHAS}
-        attach = {a: results[(name, "attach-only", a)]["quality"] for a in ALPHAS}
-        compress = {a: results[(name, "compress", a)]["quality"] for a in ALPHAS}
         for a in ALPHAS:
-            check(paper[a]["front_visible_kept"] >= attach[a]["front_visible_kept"],
-                  f"{name} α={a}: front_visible_kept {paper[a]['front_visible_kept']:.4f} >= attach-only "
-                  f"{attach[a]['front_visible_kept']:.4f}")
-            if compress[a]["front_cut"] > 0:
-                check(paper[a]["front_cut"] == 0,
-                      f"{name} α={a}: front_cut 0 where compress cuts {compress[a]['front_cut']:.4f}")
+            paper = results[(name, "paper", a)]
+            compress = results[(name, "compress", a)]["quality"]
+            q = paper["quality"]
+            gap = q["mna_deg"] - compress["mna_deg"]
+            depth = q["depth_ratio"] / compress["depth_ratio"] if compress["depth_ratio"] > 0 else 0.0
+            parts = paper["parts"]
+            tally["runs"] += 1
+            tally["mna"] += check(gap <= 0.5, f"{name} α={a}: mNA {q['mna_deg']:.2f} within 0.5° of compress "
+                                              f"{compress['mna_deg']:.2f} or better ({gap:+.2f}°)")
+            tally["depth"] += check(depth >= 0.9, f"{name} α={a}: depth {depth:.3f} of compress's (at least 0.9)")
+            tally["kept"] += check(q["front_visible_kept"] >= 0.995,
+                                   f"{name} α={a}: front_visible_kept {q['front_visible_kept']:.4f} (at least 0.995)")
+            tally["cut"] += check(q["front_cut"] == 0, f"{name} α={a}: front_cut {q['front_cut']:.4f} (0)")
+            tally["attached"] += check(
+                parts.get("pieces_short", 0) == 0,
+                f"{name} α={a}: {parts.get('pieces_seen_from_back', 0)} pieces seen from the back, "
+                f"{parts.get('pieces_short', 0)} with fewer than 4 attaching points ({len(paper['handles']['attaching'])} in all)")
         if kind != "single_part":
+            joined = results[(name, "paper", 0.7)]["quality"]["connection_stretch"]
             apart = results[(name, NO_CONNECT, 0.7)]["quality"]["connection_stretch"]
-            check(paper[0.7]["connection_stretch"] <= 1.05,
-                  f"{name} α=0.7: touching parts stay within ε (stretch {paper[0.7]['connection_stretch']:.2f}; "
-                  f"{apart:.2f} without connection handles)")
-        gap = paper[0.35]["mna_deg"] - compress[0.35]["mna_deg"]
-        attaching = len(results[(name, "paper", 0.35)]["handles"]["attaching"])
-        check(gap <= 2.0, f"{name} α=0.35: mNA {paper[0.35]['mna_deg']:.2f} within 2° of compress "
-                          f"{compress[0.35]['mna_deg']:.2f} ({gap:+.2f}°, {attaching} attaching points)")
-    return passed, failed
+            check(joined <= 1.05, f"{name} α=0.7: touching parts stay within ε (stretch {joined:.2f}; "
+                                  f"{apart:.2f} without connection handles)")
+    n = tally["runs"]
+    summary = (f"Of {n} runs ({n // len(ALPHAS)} meshes × α = {', '.join(map(str, ALPHAS))}): mNA within 0.5° of "
+               f"compress or better {tally['mna']} ({100 * tally['mna'] / n:.0f} %); depth at least 0.9 of "
+               f"compress's {tally['depth']}; front_visible_kept ≥ 0.995 {tally['kept']}; front cut 0 "
+               f"{tally['cut']}; every piece seen from the back with ≥ 4 attaching points {tally['attached']}.")
+    return passed, failed, summary
 
 
 def write_table(path, markdown):
@@ -173,13 +187,13 @@ def main():
         results = collect(args.cli, meshes, args.jobs, workdir)
 
     markdown = table(meshes, results)
-    passed, failed = checks(meshes, results)
-    markdown += "\n" + "\n".join(f"- {line}" for line in passed + failed) + "\n"
+    passed, failed, summary = checks(meshes, results)
+    markdown += "\n" + summary + "\n\n" + "\n".join(f"- {line}" for line in failed + passed) + "\n"
     if args.out:
         write_table(args.out, markdown)
     else:
         sys.stdout.write(markdown)
-    print(f"quality_table: {len(passed)} checks passed, {len(failed)} lose", file=sys.stderr)
+    print(f"quality_table: {summary} {len(passed)} checks passed, {len(failed)} lose", file=sys.stderr)
     return 1 if args.strict and failed else 0
 
 

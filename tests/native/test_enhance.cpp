@@ -204,5 +204,35 @@ TEST(StageEnhance, CornerDepthsKeepEachFaceCentre) {
   }
 }
 
+TEST(StageEnhance, BetaOneKeepsEveryFaceAsItIs) {
+  // With the corners' enhancement (none at β = 1) added to each face's own normal, the targets
+  // are the surface itself; the paper's sum of corner normals smooths every face instead.
+  const Surface s = detailed_surface();
+  const Vertices enhanced = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 1.0);
+  const FaceCorners kept = enhanced_corner_depths(s.mesh.vertices, s.mesh.faces, s.normals, enhanced, {});
+  const FaceCorners paper = target_corner_depths(s.mesh.vertices, s.mesh.faces, enhanced, {});
+  double smoothed = 0.0;
+  for (Eigen::Index f = 0; f < s.mesh.faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(kept(f, k), s.mesh.vertices(s.mesh.faces(f, k), 2), 1e-12);
+      smoothed = std::max(smoothed, std::abs(paper(f, k) - s.mesh.vertices(s.mesh.faces(f, k), 2)));
+    }
+  EXPECT_GT(smoothed, 1e-3);
+
+  // β = 2 turns faces where the detail is, about their centres.
+  const Vertices stronger = enhanced_normals(s.normals, smoothed_normals(s.normals, s.adjacency, 10), 2.0);
+  const FaceCorners turned = enhanced_corner_depths(s.mesh.vertices, s.mesh.faces, s.normals, stronger, {});
+  double moved = 0.0;
+  for (Eigen::Index f = 0; f < s.mesh.faces.rows(); ++f) {
+    double centre = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      centre += s.mesh.vertices(s.mesh.faces(f, k), 2) / 3.0;
+      moved = std::max(moved, std::abs(turned(f, k) - s.mesh.vertices(s.mesh.faces(f, k), 2)));
+    }
+    EXPECT_NEAR(turned.row(f).mean(), centre, 1e-12);
+  }
+  EXPECT_GT(moved, 1e-3);
+}
+
 }  // namespace
 }  // namespace rilievo

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <vector>
 
 namespace rilievo {
@@ -220,6 +221,89 @@ TEST(StageLocate, AllBackVerticesFallBackToDeepest) {
   input.col(2).minCoeff(&deepest);
   EXPECT_EQ(location.reference_vertex, deepest);
   EXPECT_NEAR(location.positions.col(2).minCoeff(), 0.0, 1e-15);
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+// A fine sphere, and one tiny triangle (far smaller than a depth buffer's pixel would be) just
+// in front of one of its front vertices, and a large square behind everything: ray-cast
+// visibility finds what a depth buffer could miss, and lists a large face without listing it
+// in every cell.
+TEST(StageLocate, RayVisibilityFindsTinyFacesInFront) {
+  Mesh mesh = shapes::icosphere(4);
+  Eigen::Index top = 0;
+  mesh.vertices.col(2).maxCoeff(&top);
+  const Eigen::Vector3d p = mesh.vertices.row(top);
+  const Eigen::Index n = mesh.vertices.rows(), f = mesh.faces.rows();
+  mesh.vertices.conservativeResize(n + 7, 3);
+  const double tiny = 1e-4;
+  mesh.vertices.row(n) << p.x() - tiny, p.y() - tiny, p.z() + 1e-3;
+  mesh.vertices.row(n + 1) << p.x() + tiny, p.y() - tiny, p.z() + 1e-3;
+  mesh.vertices.row(n + 2) << p.x(), p.y() + tiny, p.z() + 1e-3;
+  mesh.vertices.row(n + 3) << -5, -5, -3;
+  mesh.vertices.row(n + 4) << 5, -5, -3;
+  mesh.vertices.row(n + 5) << 5, 5, -3;
+  mesh.vertices.row(n + 6) << -5, 5, -3;
+  mesh.faces.conservativeResize(f + 3, 3);
+  mesh.faces.row(f) << n, n + 1, n + 2;
+  mesh.faces.row(f + 1) << n + 3, n + 4, n + 5;
+  mesh.faces.row(f + 2) << n + 3, n + 5, n + 6;
+  const auto front = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Front);
+  const auto back = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Back);
+  EXPECT_FALSE(front[top]);
+  EXPECT_TRUE(front[n]);
+  int seen_front = 0, seen_back = 0;
+  for (Eigen::Index v = 0; v < n; ++v) {
+    seen_front += front[v], seen_back += back[v];
+    if (mesh.vertices(v, 2) < -0.2) EXPECT_FALSE(front[v]) << v;  // behind the sphere's front
+  }
+  EXPECT_EQ(seen_back, 0);  // the square hides the whole sphere from behind
+  EXPECT_NEAR(seen_front, 0.5 * static_cast<double>(n), 0.06 * static_cast<double>(n));
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+// Two triangles, one over the other in x–y: the lower one's corner 0 is under the upper face.
+Mesh two_layers(double upper_z) {
+  Mesh mesh;
+  mesh.vertices.resize(6, 3);
+  mesh.vertices << 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,  // lower face
+      -0.5, -0.5, upper_z, 1.5, -0.5, upper_z, -0.5, 1.5, upper_z;  // upper face, over vertex 0
+  mesh.faces.resize(2, 3);
+  mesh.faces << 0, 1, 2, 3, 4, 5;
+  return mesh;
+}
+
+TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesAndRaiseTheRest) {
+  const Mesh mesh = two_layers(0.1);
+  // Vertex 0 was seen; the upper face, seen by nobody, now covers it by 0.1: it goes down.
+  std::vector<std::uint8_t> seen = {1, 1, 1, 0, 0, 0};
+  DepthOrderPins pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0);
+  EXPECT_EQ(pins.hidden, 3);  // all three lower corners lie under the upper face
+  ASSERT_EQ(pins.pins.size(), 3u);
+  for (const auto& [v, depth] : pins.pins) {
+    EXPECT_GE(v, 3);
+    EXPECT_NEAR(depth, 0.1 - 0.1 - 1e-3, 1e-12);
+  }
+  // Seen, the upper face stays where it is and the lower vertices rise above it.
+  seen = {1, 1, 1, 1, 1, 1};
+  pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0);
+  std::map<int, double> at(pins.pins.begin(), pins.pins.end());
+  for (int v = 0; v < 3; ++v) EXPECT_NEAR(at.at(v), 0.1 + 1e-3, 1e-12) << v;
+  for (int v = 3; v < 6; ++v) EXPECT_NEAR(at.at(v), 0.1, 1e-12) << v;
+  // Not by more than allowed, and not a vertex that is fixed.
+  EXPECT_TRUE(depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05).pins.empty());
+  EXPECT_EQ(depth_order_pins(mesh.vertices, mesh.faces, seen, {0, 1, 2}, 1e-5, 1e-3, 1.0).pins.size(), 0u);
+  // Within the tolerance nothing is hidden.
+  EXPECT_EQ(depth_order_pins(two_layers(5e-6).vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0).hidden, 0);
 }
 
 }  // namespace

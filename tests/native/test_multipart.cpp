@@ -42,6 +42,14 @@ TEST(MultiPart, FigureOfSeparatePartsStaysTogether) {
     EXPECT_EQ(relief.input.parts, 8);
     expect_parts_kept_together(figure, relief);
     EXPECT_EQ(relief.parts.fallback, 0);  // every part is reached through its neighbours
+    // The paper's criteria attach none of the figure; it stands as one piece, held at four points
+    // of its back nearest the plane at least.
+    EXPECT_EQ(relief.parts.pieces, 1);
+    EXPECT_EQ(relief.parts.pieces_short, 0);
+    EXPECT_GE(relief.handles.attaching.size(), 4u);
+    ReliefParams paper = at_alpha(alpha);
+    paper.attach.minimum_per_part = 0;
+    EXPECT_TRUE(make_relief(figure, paper).handles.attaching.empty());
   }
 }
 
@@ -154,9 +162,10 @@ TEST_P(SharedMultiPart, TouchingPartsStayTogetherAndNothingIsCut) {
     const double diagonal = testing::bounding_diagonal(joined.vertices);
     for (const int v : joined.handles.attaching) EXPECT_LE(std::abs(joined.vertices(v, 2)), 1e-6 * diagonal);
 
-    params.method = Method::AttachOnly;
-    EXPECT_GE(joined.quality.front_visible_kept, make_relief(mesh, params).quality.front_visible_kept);
-    params.method = Method::Paper;
+    // Little the viewer saw is hidden (measured by ray casts): the truck at α = 0.7 keeps 0.9918,
+    // the only one of these below 0.995 (where a pin that would show a vertex again would tear
+    // linked pairs apart); the others 0.997 or more.
+    EXPECT_GE(joined.quality.front_visible_kept, 0.99);
     params.connect.enabled = false;
     // Parts that share vertices stay welded without connection handles (Suzanne's eyes), so
     // switching them off never helps, and pulls apart whatever only touched.

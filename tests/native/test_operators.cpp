@@ -259,3 +259,50 @@ TEST(StageOperators, MeanEdgeLengthOfRegularGrid) {
 
 }  // namespace
 }  // namespace rilievo
+namespace rilievo {
+namespace {
+
+// The unit cube, each square split along a diagonal chosen so corners see one, two or no
+// diagonals: area weights then tilt a corner's normal, corner angles do not.
+Mesh unit_cube() {
+  Mesh cube;
+  cube.vertices.resize(8, 3);
+  for (int v = 0; v < 8; ++v) cube.vertices.row(v) << (v & 1), (v >> 1) & 1, (v >> 2) & 1;
+  cube.faces.resize(12, 3);
+  cube.faces << 0, 2, 1, 1, 2, 3,  // z = 0, outward −z
+      4, 5, 6, 5, 7, 6,            // z = 1
+      0, 1, 4, 1, 5, 4,            // y = 0
+      2, 6, 3, 3, 6, 7,            // y = 1
+      0, 4, 2, 2, 4, 6,            // x = 0
+      1, 3, 5, 3, 7, 5;            // x = 1
+  return cube;
+}
+
+TEST(StageOperators, AngleWeightedNormalsOfACubeCornerAreItsDiagonal) {
+  const Mesh cube = unit_cube();
+  const Vertices normals = angle_weighted_normals(cube.vertices, cube.faces);
+  const Vertices by_area = vertex_normals(cube.vertices, cube.faces);
+  double area_tilt = 0.0;
+  for (int v = 0; v < 8; ++v) {
+    const Eigen::Vector3d outward = (Eigen::Vector3d(cube.vertices.row(v)) - Eigen::Vector3d::Constant(0.5)).normalized();
+    EXPECT_NEAR(Eigen::Vector3d(normals.row(v)).dot(outward), 1.0, 1e-12) << v;
+    area_tilt = std::max(area_tilt, std::acos(std::min(1.0, Eigen::Vector3d(by_area.row(v)).dot(outward))));
+  }
+  EXPECT_GT(area_tilt, 0.1);  // the triangulation shows through area weights
+}
+
+TEST(StageOperators, AngleWeightedNormalsIgnoreFacesWithoutArea) {
+  Mesh cube = unit_cube();
+  cube.vertices.conservativeResize(9, 3);
+  cube.vertices.row(8) << 2, 0, 0;  // on the line through vertices 0 and 1
+  cube.faces.conservativeResize(14, 3);
+  cube.faces.row(12) << 0, 1, 8;  // corners on a line
+  cube.faces.row(13) << 1, 1, 3;  // a repeated corner
+  const Vertices normals = angle_weighted_normals(cube.vertices, cube.faces);
+  EXPECT_NEAR(normals.row(0).dot(Eigen::RowVector3d(-1, -1, -1).normalized()), 1.0, 1e-12);
+  EXPECT_NEAR(normals.row(1).dot(Eigen::RowVector3d(1, -1, -1).normalized()), 1.0, 1e-12);
+  EXPECT_EQ(normals.row(8).norm(), 0.0);
+}
+
+}  // namespace
+}  // namespace rilievo

@@ -81,14 +81,18 @@ TEST(Pipeline, BiLaplacianHasNoCuspWhereLaplacianHasOne) {
 }
 
 TEST(Pipeline, AllBackHandlesKeepDepthOrderBetterThanAttachingPointsAlone) {
-  // Fig. 5: constraining only the attaching points lets parts sink into others, so less of
-  // what the viewer saw stays in sight. (The normals' mean angle does not tell the two apart
-  // here: 11.9° and 10.7°.)
+  // Fig. 5: constraining only the attaching points lets parts sink into others. Measured by ray
+  // casts, neither loses more than a tenth of a percent of what the viewer saw on this skeleton
+  // now (the first-order term holds what is seen, links keep touching bones together; without
+  // the depth-order pins both keep 0.9983), and the depth-order pins keep the rest in sight.
   const Mesh mesh = shapes::skeleton(3);
   const Relief paper = make_relief(mesh, with_method(Method::Paper, 0.7));
-  const Relief attach_only = make_relief(mesh, with_method(Method::AttachOnly, 0.7));
-  EXPECT_EQ(paper.quality.front_visible_kept, 1.0);
-  EXPECT_LT(attach_only.quality.front_visible_kept, 1.0);
+  ReliefParams unpinned = with_method(Method::Paper, 0.7);
+  unpinned.solve.keep_depth_order = false;
+  const Relief loose = make_relief(mesh, unpinned);
+  EXPECT_GE(paper.quality.front_visible_kept, 0.999);
+  EXPECT_GE(paper.quality.front_visible_kept, loose.quality.front_visible_kept);
+  EXPECT_GE(make_relief(mesh, with_method(Method::AttachOnly, 0.7)).quality.front_visible_kept, 0.999);
 }
 
 TEST(Pipeline, InputFrameOverlaysTheOriginalFromTheView) {
@@ -134,15 +138,45 @@ TEST(Pipeline, HandlesNamingMissingVerticesAreRefused) {
 }
 
 TEST(Pipeline, SphereWithoutHandlesFallsBackAndStaysRegular) {
-  // A sphere's back lies behind the plane already: no handle qualifies, and the fallback anchor
+  // A sphere's back lies behind the plane already: no handle qualifies (every back vertex is
+  // within v_d of what lies behind), and with the paper's criteria alone the fallback anchor
   // keeps the system regular.
   const Mesh mesh = shapes::icosphere(3);
-  const Relief relief = make_relief(mesh, ReliefParams{});
+  ReliefParams paper;
+  paper.attach.minimum_per_part = 0;
+  const Relief relief = make_relief(mesh, paper);
   EXPECT_TRUE(relief.handles.attaching.empty());
   EXPECT_EQ(relief.parts.fallback, 1);
   EXPECT_EQ(relief.anchors.size(), 1u);
   EXPECT_TRUE(relief.vertices.allFinite());
   EXPECT_EQ(relief.quality.front_cut, 0.0);
+  EXPECT_EQ(relief.parts.pieces_short, 0);  // not counted without a minimum
+}
+
+TEST(Pipeline, PartsTheCriteriaMissAreAttachedAtTheirBackNearestThePlane) {
+  // The same sphere, by default: its back vertices nearest the plane, top and bottom of two
+  // groups along x, are attached, on the plane, and nothing is cut.
+  const Mesh mesh = shapes::icosphere(3);
+  const Relief relief = make_relief(mesh, ReliefParams{});
+  ASSERT_GE(relief.handles.attaching.size(), 4u);
+  EXPECT_EQ(relief.parts.attached, 1);
+  EXPECT_EQ(relief.parts.fallback, 0);
+  EXPECT_TRUE(relief.anchors.empty());
+  EXPECT_EQ(relief.parts.pieces, 1);
+  EXPECT_EQ(relief.parts.pieces_seen_from_back, 1);
+  EXPECT_EQ(relief.parts.pieces_short, 0);
+  expect_relief_invariants(mesh, relief);
+  const double radius = 1.0, close = 0.1 * radius;
+  for (const int v : relief.handles.attaching) EXPECT_LT(std::abs(relief.located(v, 2)), close) << v;
+  // Spread over the sphere, as the paper spreads attaching points: top and bottom.
+  double x_lo = 1.0, x_hi = -1.0, y_lo = 1.0, y_hi = -1.0;
+  for (const int v : relief.handles.attaching) {
+    x_lo = std::min(x_lo, relief.vertices(v, 0)), x_hi = std::max(x_hi, relief.vertices(v, 0));
+    y_lo = std::min(y_lo, relief.vertices(v, 1)), y_hi = std::max(y_hi, relief.vertices(v, 1));
+  }
+  EXPECT_LT(x_lo, 0.0);  // in both halves along x
+  EXPECT_GE(x_hi, 0.0);
+  EXPECT_GT(y_hi - y_lo, radius);  // top and bottom
 }
 
 TEST(Pipeline, ResolveBetaReusesTheFactorization) {
@@ -331,6 +365,37 @@ TEST(Pipeline, AFewEditedHandlesUpdateAKeptFactorization) {
   const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+TEST(Pipeline, AlphaSetsTheDepthCompressGives) {
+  // The skeleton's attachment pulls its back, and its front with it, towards the plane: at
+  // compression α alone the relief is shallower than compress at α. By default α sets the depth.
+  const Mesh mesh = shapes::skeleton(3);
+  for (const double alpha : {0.35, 0.7}) {
+    SCOPED_TRACE(alpha);
+    const Relief squash = make_relief(mesh, with_method(Method::Compress, alpha));
+    const Relief fitted = make_relief(mesh, with_method(Method::Paper, alpha));
+    ReliefParams paper = with_method(Method::Paper, alpha);
+    paper.locate.alpha_sets_depth = false;
+    const Relief compressed = make_relief(mesh, paper);
+    const double depth = squash.depth.maxCoeff();
+    EXPECT_LT(compressed.depth.maxCoeff(), 0.97 * depth);
+    EXPECT_NEAR(fitted.depth.maxCoeff(), depth, 1e-9 * depth);
+    EXPECT_GT(fitted.compression, alpha);
+    EXPECT_GE(fitted.depth_solves, 1);
+    EXPECT_LE(fitted.depth_solves, 4);
+    EXPECT_NEAR(fitted.depth_correction, 1.0, 0.01);
+    EXPECT_EQ(compressed.compression, alpha);
+    expect_relief_invariants(mesh, fitted);
+    // The initial location is still the one at α.
+    EXPECT_LT((fitted.located - compressed.located).cwiseAbs().maxCoeff(), 1e-12);
+  }
 }
 
 }  // namespace

@@ -66,13 +66,16 @@ TEST(Reference, AGrowingDifferenceOnAKeptFactorMatchesTheReferenceSolve) {
 }
 
 TEST(Reference, RunsWithGuardRoundsAgreeWithTheReferenceBackend) {
-  // The skeleton's run pins front-visible vertices over more than one round.
-  const Mesh mesh = shapes::skeleton(2);
-  ReliefSolver fast_solver(mesh, on(SolveBackend::Fast, 0.7));
+  // The blob's run pins front-visible vertices over more than one round, and pins vertices
+  // apart to keep the depth order.
+  const Mesh mesh = shapes::blob(4);
+  ReliefSolver fast_solver(mesh, on(SolveBackend::Fast, 0.2));
   const Relief& fast = fast_solver.relief();
-  const Relief reference = make_relief(mesh, on(SolveBackend::Reference, 0.7));
-  EXPECT_GT(fast.guard_rounds, 0) << "no guard round: the active set was not exercised";
+  const Relief reference = make_relief(mesh, on(SolveBackend::Reference, 0.2));
+  EXPECT_GT(fast.guard_rounds, 1) << "one round or none: the active set was not exercised";
+  EXPECT_FALSE(fast.raised.empty()) << "no depth-order pin: its rounds were not exercised";
   EXPECT_EQ(fast.guards, reference.guards);
+  EXPECT_EQ(fast.raised, reference.raised);
   EXPECT_EQ(fast.guard_rounds, reference.guard_rounds);
   EXPECT_LT(gap(fast, reference), 1e-8);
 }

@@ -16,6 +16,11 @@ struct FrameParams {
 // Stage 1b: initial location [paper 3.1].
 struct LocateParams {
   double alpha = 0.4;       // linear depth compression, d = α·d̄, in (0, 1]
+  // α sets the relief's depth: α × the model's depth in front of the plane, what `compress`
+  // gives, whatever the attachment does (the solve is repeated at another compression until it
+  // rises that high). false: α only compresses (eq. 3.1) and the attachment may leave the relief
+  // shallower, as in the paper.
+  bool alpha_sets_depth = true;
   int raster_resolution = 0;  // depth-sampling pixels on the longest side; 0 = chosen from the mesh
 };
 
@@ -30,6 +35,9 @@ struct BackHandleParams {
 struct AttachParams {
   double t = 0.7;   // normalized-depth threshold in [0, 1]
   int groups = 10;  // m uniform groups along x; the top and bottom of each are kept
+  // Every piece seen from the back gets at least this many attaching points: where the paper's
+  // criteria find fewer, its back vertices nearest the plane (attach.hpp). 0 = the paper's alone.
+  int minimum_per_part = 4;
 };
 
 // Stage 5: connection handles between topologically separate parts [3.3].
@@ -37,6 +45,10 @@ struct ConnectParams {
   bool enabled = true;
   std::optional<double> epsilon;  // pairing distance in input units; default: mean edge length
   int grid = 20;                  // N of the voxel grid used to find close pairs
+  // Each pair of connection handles is linked, μ·(d_v − d_w − c)² in the solve's energy with μ
+  // this many times the mean of the two vertices' diagonal entries, so touching parts move
+  // together; only parts joined to no handle at all keep the paper's fixed targets.
+  double link_stiffness = 10.0;
 };
 
 // Stage 6: detail enhancement [3.4].
@@ -58,12 +70,18 @@ enum class SolveBackend { Fast, Reference };
 
 // Stage 7: attachment solve [3.4].
 struct SolveParams {
-  int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane
-  // λ of ‖L·d − M⁻¹·div g‖²_M + λ·‖∇d − g‖²: a first-order term that holds the shape's large
-  // scale (above about 2π/√λ normalized units), where the bi-Laplacian alone lets inconsistent
-  // target gradients drift; below that scale the bi-Laplacian rules and handles stay cusp-free.
-  // 0 is the paper's pure bi-Laplacian. Not used by the `laplacian` baseline.
-  double gradient_weight = 300.0;
+  int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane (or hidden)
+  // Rounds also pin what keeps the model's depth order where the relief hid a front-visible
+  // vertex: the covering face lowered where no one sees it, or the vertex raised above it.
+  bool keep_depth_order = true;
+  // λ of ‖L·d − M⁻¹·div g‖²_M + λ·Σ_f w_f·‖∇d − g‖²_f: a first-order term that holds the target
+  // gradients (the normals) above about 2π/√(λ·w_f) normalized units, where the bi-Laplacian
+  // alone lets them drift; below that scale the bi-Laplacian rules and handles stay cusp-free.
+  // w_f is 1 on faces with a corner seen from the front and hidden_weight on the others, so the
+  // deformation the attachment needs goes where no one sees it. 0 is the paper's pure
+  // bi-Laplacian. Not used by the `laplacian` baseline.
+  double gradient_weight = 1e4;
+  double hidden_weight = 0.01;
   // A mesh whose estimated peak memory (resources.hpp) exceeds this is refused before any work;
   // 0 is the memory available when the run starts.
   double memory_limit_bytes = 0.0;

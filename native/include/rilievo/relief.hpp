@@ -53,6 +53,9 @@ struct PartSummary {
   int attached = 0;   // has a back handle or attaching point of its own
   int connected = 0;  // reached only through connection handles
   int fallback = 0;   // neither: moved by the interpolated movement, shape still solved
+  // Pieces: parts with those they touch (when parts are joined). Seen from the back: with a
+  // vertex a viewer behind sees. Short: of those, with fewer attaching points than the minimum.
+  int pieces = 0, pieces_seen_from_back = 0, pieces_short = 0;
 };
 
 struct StageTime {
@@ -67,9 +70,13 @@ struct Relief {
   Vertices located;       // the initial location (paper 3.1), before any deformation, same frame as `vertices`
   HandleSets handles;
   std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
+  std::vector<int> raised;   // front-visible vertices the relief hid, pinned where they are seen again
   std::vector<int> anchors;  // per part without handles, the vertex that fixes its depth
   int guard_rounds = 0;
   double residual = 0.0;  // of the last solve's free rows, relative: checked below 1e-8
+  double compression = 0.0;       // the compression the relief was solved at: α, or what gives α's depth
+  int depth_solves = 0;           // re-solves that search took
+  double depth_correction = 1.0;  // the last < 1 % of the depth, closed by scaling
   double beta = 0.0;     // as resolved
   double epsilon = 0.0;  // as resolved, input units
   ReliefParams params;
