@@ -67,6 +67,10 @@ if(RILIEVO_BUILD_PYTHON)
     add_test(NAME Package.Wheel311
              COMMAND ${RILIEVO_PACKAGE_TESTS}/run_wheel_tests.sh /usr/bin/python3 ${RILIEVO_PACKAGE_DIR} cp311
                      ${PROJECT_BINARY_DIR}/wheel-test-cp311)
+    # rilievo-batch with the batch extra (Dask distributed from PyPI): once, on the cp311 wheel.
+    add_test(NAME Package.Batch311
+             COMMAND ${RILIEVO_PACKAGE_TESTS}/run_wheel_tests.sh /usr/bin/python3 ${RILIEVO_PACKAGE_DIR} cp311
+                     ${PROJECT_BINARY_DIR}/wheel-batch-cp311 batch)
     add_test(NAME Bpy45.Validate COMMAND ${RILIEVO_PACKAGE_TESTS}/validate_extension.sh ${RILIEVO_BPY_PYTHON} ${RILIEVO_EXTENSION})
     if(RILIEVO_PYTHON313)
       add_test(NAME Package.Wheel313
@@ -85,7 +89,7 @@ if(RILIEVO_BUILD_PYTHON)
       rilievo_skipped(Bpy52.Addon "no bpy 5.2 venv: it needs a CPython 3.13 (scripts/python313.sh found none)")
       rilievo_skipped(Bpy52.Validate "no bpy 5.2 venv: it needs a CPython 3.13 (scripts/python313.sh found none)")
     endif()
-    set_tests_properties(Package.Wheel311 Package.Wheel313 PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed"
+    set_tests_properties(Package.Wheel311 Package.Wheel313 Package.Batch311 PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed"
                          ENVIRONMENT "RILIEVO_LARGE_ALLOCATIONS_FAIL=$<TARGET_FILE:rilievo_large_allocations_fail>")
   endif()
 endif()

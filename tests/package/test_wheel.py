@@ -120,3 +120,13 @@ def test_what_the_wheel_installed_loads_nothing_from_outside_it():
     assert any(os.path.basename(f).startswith("_rilievo") for f in files)
     assert any(f.endswith(os.path.join("bin", "rilievo")) for f in files)
     assert not problems, text
+
+
+def test_rilievo_batch_without_its_extra_says_how_to_install_it(tmp_path):
+    command = shutil.which("rilievo-batch")
+    assert command and os.path.dirname(command) == os.path.dirname(sys.executable), command
+    (tmp_path / "in").mkdir()
+    rilievo.write_mesh(str(tmp_path / "in" / "m.obj"), *bumps(4))
+    run = subprocess.run([command, str(tmp_path / "in"), str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 2 and "pip install 'rilievo[batch]'" in run.stderr, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

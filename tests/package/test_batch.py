@@ -1,0 +1,301 @@
+"""`rilievo-batch` as a user has it: the wheel with its `batch` extra in a fresh venv
+(run_wheel_tests.sh PYTHON DIST TAG VENV batch), on meshes made here and a broken file; a local
+cluster, a worker killed mid-run, and a scheduler and workers started as processes of their own.
+
+Every wait is bounded by a count of polls, never by the clock.
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import psutil
+import pytest
+from PIL import Image
+
+import rilievo
+
+COMMAND = shutil.which("rilievo-batch")
+POLLS = 1200           # at most this many looks, POLL seconds apart, for something to happen
+POLL = 0.05
+
+
+def bumps(cells, shift=0.0):
+    """A bumpy height field over a flat back: 2 (cells + 1)² vertices."""
+    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1))
+    z = 0.3 * np.exp(-4 * (x ** 2 + y ** 2)) + 0.05 * np.sin(6 * x + shift) * np.cos(5 * y)
+    top = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    vertices = np.vstack([top, top * [1, 1, 0] - [0, 0, 0.2]])
+    n = top.shape[0]
+    faces = []
+    for j in range(cells):
+        for i in range(cells):
+            a = j * (cells + 1) + i
+            b, c, d = a + 1, a + cells + 1, a + cells + 2
+            faces += [(a, b, d), (a, d, c), (n + a, n + d, n + b), (n + a, n + c, n + d)]
+    return vertices, np.array(faces, dtype=np.int64)
+
+
+def two_parts(cells):
+    """Two bump fields side by side: a model of two parts."""
+    v, f = bumps(cells)
+    return np.vstack([v - [1.2, 0, 0], v + [1.2, 0, 0]]), np.vstack([f, f + len(v)])
+
+
+def catalogue(folder, sizes=(10, 14, 18), broken=True):
+    """Meshes in every format the engine reads, in subfolders, a text file to leave alone and,
+    with `broken`, a file whose face names a vertex it lacks. Their relative paths."""
+    made = []
+    for index, cells in enumerate(sizes):
+        for suffix, mesh in ((".obj", bumps(cells, index)), (".ply", two_parts(cells))):
+            relative = os.path.join(f"set{index}", f"{'bumps' if suffix == '.obj' else 'pair'}{cells}{suffix}")
+            os.makedirs(folder / f"set{index}", exist_ok=True)
+            rilievo.write_mesh(str(folder / relative), *mesh)
+            made.append(relative)
+    rilievo.write_mesh(str(folder / "flat.off"), *bumps(8))
+    rilievo.write_mesh(str(folder / "flat.stl"), *bumps(9))  # flat.off's outputs' names: refused
+    rilievo.write_mesh(str(folder / "set0" / "bumps.stl"), *bumps(9))
+    made += ["flat.off", "flat.stl", os.path.join("set0", "bumps.stl")]
+    (folder / "notes.txt").write_text("not a mesh\n")
+    if broken:
+        (folder / "broken.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+        made.append("broken.obj")
+    return sorted(made)
+
+
+def batch(*arguments, check=None):
+    run = subprocess.run([COMMAND, *map(str, arguments)], capture_output=True, text=True)
+    if check is not None:
+        assert run.returncode == check, run.stderr
+    return run
+
+
+def summary_of(out):
+    with open(out / "summary.json") as stream:
+        return json.load(stream)
+
+
+def assert_complete(out, model, preview=True):
+    """Every output of a made model is whole: the relief reads back with its input's faces, the
+    report records the hash of each file beside it."""
+    stem = os.path.splitext(model)[0]
+    with open(out / f"{stem}.report.json") as stream:
+        report = json.load(stream)
+    recorded = report["batch"]["outputs"]
+    assert set(recorded) == {"relief"} | ({"preview_front", "preview_side", "preview_angle"} if preview else set())
+    for entry in recorded.values():
+        path = (out / stem).parent / entry["file"]
+        assert subprocess.run(["sha256sum", str(path)], capture_output=True, text=True).stdout.split()[0] == \
+            entry["sha256"], path
+    vertices, faces = rilievo.read_mesh(str(out / model))
+    assert len(vertices) == report["input"]["vertices"] and len(faces) == report["input"]["faces"]
+    if preview:
+        with Image.open(out / f"{stem}_front.png") as picture:
+            picture.load()
+
+
+def leftovers(out):
+    return os.path.exists(out / ".rilievo-batch")
+
+
+def test_a_local_cluster_of_two_makes_every_relief_and_reports_the_broken_file(tmp_path):
+    models = catalogue(tmp_path / "in")
+    out = tmp_path / "out"
+    run = batch(tmp_path / "in", out, "--workers", "2", "--preview", "--alpha", "0.5", check=1)
+    totals = summary_of(out)
+    rows = {line["model"]: line for line in totals["models"]}
+    assert sorted(rows) == models and totals["slots"] == 2
+    assert rows["broken.obj"]["status"] == "failed" and "does not exist" in rows["broken.obj"]["reason"]
+    assert rows["flat.stl"]["status"] == "failed" and "overwrite those of 'flat.off'" in rows["flat.stl"]["reason"]
+    made = [model for model in models if model not in ("broken.obj", "flat.stl")]
+    for model in made:
+        assert rows[model]["status"] == "done", rows[model]
+        assert rows[model]["vertices"] > 0 and rows[model]["mna_deg"] > 0 and rows[model]["seconds"] > 0
+        assert_complete(out, model)
+    assert rows["set0/pair10.ply"]["parts"] == 2 * rows["set0/bumps10.obj"]["parts"] > 0
+    with open(out / "set1/bumps14.report.json") as stream:
+        assert json.load(stream)["params"]["alpha"] == 0.5
+    assert totals["done"] == len(made) and totals["failed"] == 2
+    assert f"{len(made)} made, 0 skipped (up to date), 2 failed" in run.stderr
+    assert "failed broken.obj:" in run.stderr
+    csv_lines = (out / "summary.csv").read_text().splitlines()
+    assert csv_lines[0].startswith("model,status,reason,vertices") and len(csv_lines) == 1 + len(models)
+    with Image.open(out / "contact_sheet.png") as sheet:
+        assert sheet.width >= 8 * 200 and sheet.height >= 2 * 200
+        assert sheet.getpixel((233, 192)) == (200, 40, 40)  # the failed first: red
+    assert not leftovers(out) and not (out / "notes.txt").exists()
+
+
+def test_a_rerun_skips_everything_and_says_so_and_redoes_only_what_changed(tmp_path):
+    models = catalogue(tmp_path / "in", sizes=(10, 12), broken=False)
+    os.remove(tmp_path / "in" / "flat.stl")
+    models.remove("flat.stl")
+    out = tmp_path / "out"
+    batch(tmp_path / "in", out, "--workers", "2", check=0)
+    files = sorted(p for p in out.rglob("*") if p.is_file() and not p.name.startswith("summary"))
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in files}
+
+    again = batch(tmp_path / "in", out, "--workers", "2", "--alpha", "0.4", check=0)  # the default, spelled out
+    assert f"0 made, {len(models)} skipped (up to date), 0 failed" in again.stderr
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in files} == before
+    assert [line["status"] for line in summary_of(out)["models"]] == ["skipped"] * len(models)
+    assert all(line["mna_deg"] > 0 for line in summary_of(out)["models"])  # the figures from the reports
+
+    (out / "set1" / "bumps12.obj").write_bytes(b"")  # an output spoiled, another's report gone
+    os.remove(out / "set0" / "bumps10.report.json")
+    partly = batch(tmp_path / "in", out, "--workers", "2", check=0)
+    assert f"2 made, {len(models) - 2} skipped" in partly.stderr
+    rows = {line["model"]: line["status"] for line in summary_of(out)["models"]}
+    assert rows["set1/bumps12.obj"] == rows["set0/bumps10.obj"] == "done"
+    assert_complete(out, "set1/bumps12.obj", preview=False)
+
+    changed = batch(tmp_path / "in", out, "--workers", "2", "--alpha", "0.3", check=0)
+    assert f"{len(models)} made, 0 skipped" in changed.stderr
+    with open(out / "flat.report.json") as stream:
+        assert json.load(stream)["params"]["alpha"] == 0.3
+
+
+def reliefs_under(process):
+    """The `rilievo` engines making a relief (not the command's own check of its options, nor an
+    inspection's dry run) among a process's descendants."""
+    engine = str(rilievo.cli_path())
+    found = []
+    for child in process.children(recursive=True):
+        try:
+            if child.exe() == engine and child.ppid() != process.pid and "--dry-run" not in child.cmdline():
+                found.append(child)
+        except psutil.Error:
+            continue
+    return found
+
+
+def test_a_worker_killed_mid_run_costs_only_its_tasks_and_leaves_every_output_complete(tmp_path):
+    folder = tmp_path / "in"
+    folder.mkdir()
+    models = []
+    for index in range(6):
+        rilievo.write_mesh(str(folder / f"m{index}.obj"), *bumps(70 + 4 * index, index))
+        models.append(f"m{index}.obj")
+    out = tmp_path / "out"
+    job = subprocess.Popen([COMMAND, str(folder), str(out), "--workers", "2", "--preview"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        parent = psutil.Process(job.pid)
+        for _ in range(POLLS):
+            running = reliefs_under(parent)
+            if running:
+                break
+            time.sleep(POLL)
+        assert running, "no engine process started"
+        worker = running[0].parent()
+        worker_children = worker.children()
+        cut_short = {os.path.basename(engine.cmdline()[1]) for engine in worker_children
+                     if "--dry-run" not in engine.cmdline()}
+        killed_at = time.time()
+        worker.send_signal(signal.SIGKILL)
+        _, stderr = job.communicate(timeout=600)
+    finally:
+        if job.poll() is None:
+            job.kill()
+            job.wait()
+    assert job.returncode == 0, stderr
+    for engine in worker_children:  # the killed worker's engines went with it
+        assert not engine.is_running() or engine.status() == psutil.STATUS_ZOMBIE
+    rows = summary_of(out)["models"]
+    assert [line["status"] for line in rows] == ["done"] * len(models), rows
+    assert cut_short and all(line["started"] > killed_at for line in rows if line["model"] in cut_short)
+    for model in models:
+        assert_complete(out, model)
+    assert not leftovers(out)
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["summary.json", "summary.csv", "contact_sheet.png"] +
+        [f"m{i}{end}" for i in range(6) for end in (".obj", ".report.json", "_front.png", "_side.png", "_angle.png")])
+
+
+def test_models_claim_the_engines_memory_estimate_from_the_local_cluster(tmp_path):
+    folder = tmp_path / "in"
+    folder.mkdir()
+    for index in range(4):  # 2·41² = 3362 vertices: about 84 MB each by the engine's estimate
+        rilievo.write_mesh(str(folder / f"small{index}.obj"), *bumps(40, index))
+    rilievo.write_mesh(str(folder / "large.obj"), *bumps(80))  # 13122 vertices: about 152 MB
+    out = tmp_path / "out"
+    run = batch(folder, out, "--workers", "2", "--memory-gb", "0.15", check=1)
+    rows = {line["model"]: line for line in summary_of(out)["models"]}
+    assert rows["large.obj"]["status"] == "failed", rows["large.obj"]
+    assert "more than the 0.15 GB the largest worker offers" in rows["large.obj"]["reason"]
+    small = sorted((rows[f"small{i}.obj"]["started"], rows[f"small{i}.obj"]["ended"]) for i in range(4))
+    assert all(line["status"] == "done" for name, line in rows.items() if name != "large.obj")
+    # Two slots, but memory for one at a time: no model started before the one before it ended.
+    assert all(after[0] >= before[1] for before, after in zip(small, small[1:])), small
+    assert "failed large.obj" in run.stderr
+
+
+def test_bad_arguments_are_refused_in_one_line_and_nothing_is_written(tmp_path):
+    catalogue(tmp_path / "in", sizes=(6,), broken=False)
+    out = tmp_path / "out"
+    for arguments, reason in (
+            ((tmp_path / "missing", out), "is not a folder"),
+            ((tmp_path / "in", tmp_path / "in"), "OUT must be another folder than IN"),
+            ((tmp_path / "in", out, "--alpha", "2"), r"alpha must be in (0, 1]"),
+            ((tmp_path / "in", out, "--solid"), "a solid needs a base plate: give --base-mm"),
+            ((tmp_path / "in", out, "--up", "0", "0", "-1"), "parallel"),
+            ((tmp_path / "in", out, "--grid", "x"), "invalid whole number value"),
+            ((tmp_path / "in", out, "--workers", "0"), "--workers must be at least 1")):
+        run = batch(*arguments, check=2)
+        assert run.stderr.strip().splitlines()[-1].startswith("rilievo-batch: error: ") and reason in run.stderr, \
+            (arguments, run.stderr)
+    assert not out.exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    run = batch(empty, out, check=2)
+    assert "no mesh files" in run.stderr.strip().splitlines()[-1] and not out.exists()
+
+
+def test_a_scheduler_and_workers_started_as_processes_of_their_own(tmp_path):
+    models = catalogue(tmp_path / "in", sizes=(10, 16), broken=True)
+    out = tmp_path / "out"
+    scheduler_file = tmp_path / "scheduler.json"
+    bin_folder = os.path.dirname(sys.executable)
+    started = [subprocess.Popen([os.path.join(bin_folder, "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                 "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(POLLS):
+            if scheduler_file.exists() and scheduler_file.stat().st_size > 0:
+                break
+            time.sleep(POLL)
+        with open(scheduler_file) as stream:
+            address = json.load(stream)["address"]
+        for _ in range(2):
+            started.append(subprocess.Popen(
+                [os.path.join(bin_folder, "dask"), "worker", "--scheduler-file", str(scheduler_file),
+                 "--host", "127.0.0.1", "--nthreads", "1", "--no-dashboard", "--resources", "memory=4e9"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        run = batch(tmp_path / "in", out, "--scheduler", address, "--preview", check=1)
+        totals = summary_of(out)
+        assert totals["slots"] == 2 and totals["failed"] == 2 and totals["done"] == len(models) - 2
+        assert "offer no 'memory' resource" not in run.stderr
+        for line in totals["models"]:
+            if line["status"] == "done":
+                assert_complete(out, line["model"])
+        assert (out / "contact_sheet.png").stat().st_size > 0
+        again = batch(tmp_path / "in", out, "--scheduler", address, "--preview", check=1)
+        assert f"0 made, {len(models) - 2} skipped (up to date), 2 failed" in again.stderr
+    finally:
+        for process in reversed(started):
+            process.terminate()
+        for process in started:
+            try:
+                process.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+if COMMAND is None:
+    pytest.fail("rilievo-batch is not on the PATH: run_wheel_tests.sh installs the wheel with its batch extra",
+                pytrace=False)
