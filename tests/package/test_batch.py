@@ -20,6 +20,8 @@ from PIL import Image
 import rilievo
 
 COMMAND = shutil.which("rilievo-batch")
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+FRONT_END = os.path.join(ROOT, "scripts", "batch_reliefs.py")
 POLLS = 1200           # at most this many looks, POLL seconds apart, for something to happen
 POLL = 0.05
 
@@ -294,6 +296,60 @@ def test_a_scheduler_and_workers_started_as_processes_of_their_own(tmp_path):
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
+
+
+def blender(tmp_path, *arguments):
+    """Debian's Blender 3.4, headless in a clean user folder, as tests/blender/run_headless.sh runs it
+    (its embedded Python is the system's: no venv of ours on its path)."""
+    program = shutil.which("blender", path="/usr/bin:/bin")
+    assert program, "no blender: scripts/deps.sh installs Debian's Blender 3.4"
+    environment = {key: value for key, value in os.environ.items() if not key.startswith(("PYENV", "VIRTUAL_ENV"))}
+    environment.update(PATH="/usr/local/bin:/usr/bin:/bin", BLENDER_USER_SCRIPTS=str(tmp_path / "user" / "scripts"),
+                       BLENDER_USER_CONFIG=str(tmp_path / "user" / "config"))
+    return subprocess.run([program, "-b", "--factory-startup", *map(str, arguments)], capture_output=True, text=True,
+                          env=environment)
+
+
+def blend_objects(tmp_path, blend):
+    """(name, vertex count) of each mesh object in a .blend file, as Blender reads it."""
+    run = blender(tmp_path, blend, "--python-expr",
+                  "import bpy; print('OBJECTS', sorted((o.name, len(o.data.vertices)) for o in bpy.data.objects "
+                  "if o.type == 'MESH'))")
+    line = next(line for line in run.stdout.splitlines() if line.startswith("OBJECTS "))
+    return dict(eval(line[len("OBJECTS "):]))
+
+
+def test_blender_makes_a_folder_into_blend_files_through_rilievo_batch(tmp_path):
+    folder = tmp_path / "in"
+    (folder / "sub").mkdir(parents=True)
+    rilievo.write_mesh(str(folder / "one.obj"), *bumps(12))
+    rilievo.write_mesh(str(folder / "sub" / "two.ply"), *two_parts(8))
+    out = tmp_path / "out"
+    run = blender(tmp_path, "--python-exit-code", "1", "--python", FRONT_END, "--", folder, out, "--blend",
+                  "--command", COMMAND, "--workers", "2", "--alpha", "0.3")
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "2 made, 0 skipped" in run.stderr
+    for model, vertices in (("one", 2 * 13 ** 2), ("sub/two", 4 * 9 ** 2)):
+        assert_complete(out, model + (".obj" if model == "one" else ".ply"), preview=False)
+        objects = blend_objects(tmp_path, out / f"{model}.blend")
+        name = os.path.basename(model)
+        assert set(objects) == {name, name + "_relief"} and objects[name] == objects[name + "_relief"] == vertices
+
+
+def test_blender_makes_the_selected_objects_reliefs_in_their_place(tmp_path):
+    out = tmp_path / "out"
+    run = blender(tmp_path, os.path.join(ROOT, "blend_samples", "suzanne.blend"), "--python-exit-code", "1",
+                  "--python", FRONT_END, "--", "--selected", out, "--blend", "--command", COMMAND, "--preview")
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "1 made, 0 skipped" in run.stderr and "Suzanne -> Suzanne_relief" in run.stdout
+    with open(out / "Suzanne.report.json") as stream:
+        report = json.load(stream)
+    assert report["params"]["view"] == [0.0, 1.0, 0.0] and report["params"]["frame"] == "input"
+    objects = blend_objects(tmp_path, out / "suzanne_reliefs.blend")
+    assert objects["Suzanne_relief"] == objects["Suzanne"] == report["input"]["vertices"]
+    again = blender(tmp_path, os.path.join(ROOT, "blend_samples", "suzanne.blend"), "--python-exit-code", "1",
+                    "--python", FRONT_END, "--", "--selected", out, "--command", COMMAND, "--preview")
+    assert again.returncode == 0 and "0 made, 1 skipped (up to date)" in again.stderr, again.stderr
 
 
 if COMMAND is None:

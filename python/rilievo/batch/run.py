@@ -98,7 +98,7 @@ def run(client, job, found, log=print):
     lines = [rows[model] for model in found]
     counts = Counter(line["status"] for line in lines)
     seconds = time.monotonic() - started
-    totals = {"total": len(lines), "slots": sum(client.nthreads().values()), "done": counts["done"],
+    totals = {"source": job.source, "target": job.target, "total": len(lines), "slots": sum(client.nthreads().values()), "done": counts["done"],
               "skipped": counts["skipped"], "failed": counts["failed"],
               "seconds": seconds, "models_per_minute": counts["done"] / (seconds / 60),
               "settings": json.loads(job.settings), "arguments": list(job.arguments)}
