@@ -110,7 +110,8 @@ def check_with_engine(job):
                               *job.arguments, *extra], capture_output=True, text=True)
     if run.returncode == 0:
         return None
-    return run.stderr.strip().splitlines()[-1].removeprefix("rilievo: error: ")
+    lines = run.stderr.strip().splitlines()
+    return lines[-1].removeprefix("rilievo: error: ") if lines else f"the engine exited with code {run.returncode}"
 
 
 def _client(arguments, stack):
@@ -126,9 +127,9 @@ def _client(arguments, stack):
     # One worker process (a nanny restarts it when it dies) with a thread per model at a time:
     # every model's engine is a process of its own, and the one `memory` resource makes models
     # claim the engine's estimate from the same pool, so large ones do not run side by side.
-    cluster = stack.enter_context(LocalCluster(n_workers=1, threads_per_worker=arguments.workers or os.cpu_count(), processes=True,
-                           resources={"memory": memory}, memory_limit=0, dashboard_address=None,
-                           silence_logs=logging.WARNING))
+    cluster = stack.enter_context(LocalCluster(
+        n_workers=1, threads_per_worker=arguments.workers or os.cpu_count(), processes=True,
+        resources={"memory": memory}, memory_limit=0, dashboard_address=None, silence_logs=logging.WARNING))
     return stack.enter_context(Client(cluster))
 
 

@@ -70,11 +70,12 @@ def file_sha256(path):
     return digest.hexdigest()
 
 
-def content_key(job, input_sha256):
-    """What a result depends on: the input's bytes, the engine, every parameter and the files asked for."""
+def content_key(job, model, input_sha256):
+    """What a model's result depends on: the input's bytes, the engine, every parameter and the
+    files asked for."""
     from .. import __version__
     identity = {"input": input_sha256, "engine": __version__, "settings": json.loads(job.settings),
-                "outputs": sorted(k for k in outputs(job, "m.obj") if k != "report")}
+                "outputs": sorted(outputs(job, model))}
     return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
 
 
@@ -125,7 +126,7 @@ def inspect(job, model):
     {"status": "ready", "key", "estimate"} with the engine's memory and time estimate."""
     path = os.path.join(job.source, model)
     try:
-        key = content_key(job, file_sha256(path))
+        key = content_key(job, model, file_sha256(path))
     except OSError as error:
         return {"status": "failed", "reason": f"cannot read '{model}': {error.strerror}"}
     report = kept_report(job, model, key)

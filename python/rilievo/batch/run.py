@@ -33,19 +33,10 @@ def run(client, job, found, log=print):
     into job.target on `client`'s cluster; the summary written there. Returns the summary's
     totals with its rows under "models"."""
     rows, started = {}, time.monotonic()
-    # Two inputs whose outputs would share names (cow.obj and cow.ply): the first keeps them.
-    stems = {}
-    for model in found:
-        first = stems.setdefault(os.path.splitext(model)[0], model)
-        if first != model:
-            rows[model] = summary.row(model, "failed", reason=f"its outputs would overwrite those of '{first}'")
     memory = _memory_offered(client)
     if memory is None:
         log("rilievo-batch: the workers offer no 'memory' resource (dask worker --resources memory=BYTES): "
             "models are not held to the engine's memory estimate")
-    pending = {client.submit(models.inspect, job, model, pure=False): ("inspect", model)
-               for model in found if model not in rows}
-    queue = as_completed(pending)
     bar = tqdm(total=len(found), unit="model", file=sys.stderr, dynamic_ncols=True, disable=None,
                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
     made = 0
@@ -59,10 +50,18 @@ def run(client, job, found, log=print):
                        file=sys.stderr)
         bar.update(1)
 
-    for model in rows:
-        bar.update(1)
+    # Two inputs whose outputs would share names (cow.obj and cow.ply): the first keeps them.
+    stems, pending = {}, {}
+    for model in found:
+        first = stems.setdefault(os.path.splitext(model)[0], model)
+        if first != model:
+            finish(model, summary.row(model, "failed", reason=f"its outputs would overwrite those of '{first}'"))
+        else:
+            pending[client.submit(models.inspect, job, model, pure=False)] = ("inspect", model)
+    queue = as_completed(pending)
     while not queue.is_empty():
-        for future in queue.next_batch(block=False):
+        finished = queue.next_batch(block=False)
+        for future in finished:
             step, model = pending.pop(future)
             try:
                 result = future.result()
@@ -91,16 +90,17 @@ def run(client, job, found, log=print):
         bar.set_postfix_str(f"done {counts['done']}, skipped {counts['skipped']}, failed {counts['failed']}, "
                             f"running {_running(job)}, "
                             f"{made / minutes if minutes > 0 else 0:.1f} models/min", refresh=True)
-        time.sleep(0.2)
+        if not finished:
+            time.sleep(0.2)  # the bar's clock and counts move on between results
     bar.close()
     shutil.rmtree(os.path.join(job.target, models.STAGING), ignore_errors=True)
 
     lines = [rows[model] for model in found]
     counts = Counter(line["status"] for line in lines)
     seconds = time.monotonic() - started
-    totals = {"source": job.source, "target": job.target, "total": len(lines), "slots": sum(client.nthreads().values()), "done": counts["done"],
-              "skipped": counts["skipped"], "failed": counts["failed"],
-              "seconds": seconds, "models_per_minute": counts["done"] / (seconds / 60),
+    totals = {"source": job.source, "target": job.target, "total": len(lines),
+              "slots": sum(client.nthreads().values()), "done": counts["done"], "skipped": counts["skipped"],
+              "failed": counts["failed"], "seconds": seconds, "models_per_minute": counts["done"] / (seconds / 60),
               "settings": json.loads(job.settings), "arguments": list(job.arguments)}
     summary.write_tables(job.target, lines, totals)
     sheets = []
