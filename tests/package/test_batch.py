@@ -236,6 +236,17 @@ def test_models_claim_the_engines_memory_estimate_from_the_local_cluster(tmp_pat
     assert "failed large.obj" in run.stderr
 
 
+def test_the_options_are_the_parameter_tables(tmp_path):
+    text = batch("--help", check=0).stdout
+    for parameter in rilievo.parameters():
+        flag = parameter["cli"]
+        if parameter["kind"] == "switch" and parameter["default"]:
+            flag = "--no-" + flag[2:]
+        assert flag in text, flag
+        if parameter["default"] is not None and parameter["kind"] in ("number", "integer"):
+            assert f"(default: {parameter['default']:g})" in " ".join(text.split()), parameter["name"]
+
+
 def test_bad_arguments_are_refused_in_one_line_and_nothing_is_written(tmp_path):
     catalogue(tmp_path / "in", sizes=(6,), broken=False)
     out = tmp_path / "out"
