@@ -53,8 +53,10 @@ vendor_zlib() {
   local root libs users zlib name
   root=$(ls -d "$unpacked"/rilievo-*)
   libs=$(ls -d "$root"/rilievo.libs)
+  # (grep reads all of patchelf's list: -q would stop at the match, and patchelf, cut off by
+  # SIGPIPE, would fail the pipeline under pipefail, so a user of zlib went unseen now and then)
   users=$(cd "$root" && for f in rilievo.libs/* rilievo/*.so rilievo/bin/*; do
-            "$work/tools-cp311/bin/patchelf" --print-needed "$f" 2>/dev/null | grep -qx libz.so.1 && echo "$f"; done || true)
+            "$work/tools-cp311/bin/patchelf" --print-needed "$f" 2>/dev/null | grep -x libz.so.1 >/dev/null && echo "$f"; done || true)
   [ -n "$users" ] || return 0
   zlib=$(ldconfig -p | sed -n 's|.*libz.so.1 (libc6,x86-64) => ||p' | head -1)
   name=libz-$(sha256sum "$zlib" | cut -c1-8).so.1
