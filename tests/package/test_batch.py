@@ -188,15 +188,18 @@ def test_a_worker_killed_mid_run_costs_only_its_tasks_and_leaves_every_output_co
     try:
         parent = psutil.Process(job.pid)
         for _ in range(POLLS):
-            running = reliefs_under(parent)
-            if running:
-                break
+            try:
+                # Stopped before the worker is killed, so the kill lands while this engine is at work.
+                engine = next(iter(reliefs_under(parent)), None)
+                if engine is not None:
+                    engine.suspend()
+                    cut_short, worker = os.path.basename(engine.cmdline()[1]), engine.parent()
+                    break
+            except psutil.NoSuchProcess:  # it ended between the look and the stop
+                pass
             time.sleep(POLL)
-        assert running, "no engine process started"
-        worker = running[0].parent()
-        worker_children = worker.children()
-        cut_short = {os.path.basename(engine.cmdline()[1]) for engine in worker_children
-                     if "--dry-run" not in engine.cmdline()}
+        else:
+            pytest.fail("no engine making a relief was seen")
         killed_at = time.time()
         worker.send_signal(signal.SIGKILL)
         _, stderr = job.communicate(timeout=600)
@@ -205,11 +208,10 @@ def test_a_worker_killed_mid_run_costs_only_its_tasks_and_leaves_every_output_co
             job.kill()
             job.wait()
     assert job.returncode == 0, stderr
-    for engine in worker_children:  # the killed worker's engines went with it
-        assert not engine.is_running() or engine.status() == psutil.STATUS_ZOMBIE
+    assert not engine.is_running() or engine.status() == psutil.STATUS_ZOMBIE  # it went with its worker
     rows = summary_of(out)["models"]
     assert [line["status"] for line in rows] == ["done"] * len(models), rows
-    assert cut_short and all(line["started"] > killed_at for line in rows if line["model"] in cut_short)
+    assert next(line for line in rows if line["model"] == cut_short)["started"] > killed_at  # made again
     for model in models:
         assert_complete(out, model)
     assert not leftovers(out)
