@@ -173,15 +173,8 @@ int main(int argc, char** argv) {
     const rilievo::RunEstimate before_reading = rilievo::estimate_run(std::max(0LL, hinted));
     const double limit = params.solve.memory_limit_bytes > 0.0 ? params.solve.memory_limit_bytes
                                                                : rilievo::available_memory_bytes();
-    const auto estimate_json = [&](const rilievo::RunEstimate& estimate) {
-      return nlohmann::json{{"vertices", estimate.vertices},
-                            {"peak_bytes", estimate.peak_bytes},
-                            {"seconds", estimate.seconds},
-                            {"memory_limit_bytes", limit},
-                            {"fits", estimate.peak_bytes <= limit}};
-    };
     if (dry_run && hinted >= 0 && before_reading.peak_bytes > limit) {
-      std::cout << nlohmann::json{{"estimate", estimate_json(before_reading)}}.dump(2) << "\n";
+      std::cout << nlohmann::json{{"estimate", rilievo::estimate_json(before_reading, limit)}}.dump(2) << "\n";
       return 0;
     }
     if (hinted >= 0) rilievo::check_memory(before_reading, params.solve.memory_limit_bytes);
@@ -190,7 +183,9 @@ int main(int argc, char** argv) {
     if (dry_run) {
       const rilievo::InputSummary summary = rilievo::inspect_input(mesh, params);
       const rilievo::RunEstimate estimate = rilievo::estimate_run(mesh.vertices.rows());
-      std::cout << nlohmann::json{{"input", rilievo::input_json(summary)}, {"estimate", estimate_json(estimate)}}.dump(2)
+      std::cout << nlohmann::json{{"input", rilievo::input_json(summary)},
+                                  {"estimate", rilievo::estimate_json(estimate, limit)}}
+                       .dump(2)
                 << "\n";
       return 0;
     }

@@ -1,6 +1,9 @@
 // make_relief, ReliefSolver and the report, for Python.
 #include "convert.hpp"
 
+#include <rilievo/report.hpp>
+#include <rilievo/resources.hpp>
+
 #include <pybind11/stl.h>
 
 using namespace rilievo;
@@ -53,9 +56,33 @@ location, before deformation), depth (n,), handles (int32 arrays) and report (th
 report as a dict). Raises ValueError for bad input, MemoryError when memory runs out,
 RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
 
+  module.def(
+      "estimate",
+      [](VertexArray vertices, FaceArray faces, bool inspect, py::kwargs options) {
+        const Mesh mesh = mesh_from(vertices, faces);
+        const ReliefParams params = run_parameters_from(options, false).relief;
+        InputSummary summary;
+        RunEstimate estimate;
+        double limit = params.solve.memory_limit_bytes;
+        {
+          py::gil_scoped_release unlocked;
+          if (inspect) summary = inspect_input(mesh, params);
+          estimate = estimate_run(mesh.vertices.rows());
+          if (!(limit > 0.0)) limit = available_memory_bytes();
+        }
+        nlohmann::json dry_run = {{"estimate", estimate_json(estimate, limit)}};
+        if (inspect) dry_run["input"] = input_json(summary);
+        return py::module_::import("json").attr("loads")(dry_run.dump());
+      },
+      py::arg("vertices"), py::arg("faces"), py::kw_only(), py::arg("inspect") = true,
+      "What make_relief with these arguments would start from and need, without running it (the CLI's --dry-run): "
+      "a dict of input (counts, parts, welded vertices, depth extent, hygiene; left out with inspect=False, which "
+      "skips reading the mesh) and estimate (vertices, peak_bytes, seconds on a machine like the benchmark's, "
+      "memory_limit_bytes, fits). Raises ValueError for what a run would refuse.");
+
   module.def("parameters", &parameters_to_python,
              "The parameter table: a dict per parameter (name, kind, scope, label, symbol, group, unit, help, "
-             "minimum, maximum, minimum_open, choices, unset, property, for_artists, cli, default, artist_default). "
+             "minimum, maximum, minimum_open, choices, unset, property, for_artists, advanced, cli, default, artist_default). "
              "make_relief takes the relief's as keywords, make_printable the print's too.");
 
   py::class_<ReliefSolver>(module, "ReliefSolver",
@@ -112,5 +139,8 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
             return to_python(solver.relief());
           },
           "The quality figures of the current relief, when its re-solve was told measure=False.")
-      .def_property_readonly("factorizations", &ReliefSolver::factorizations);
+      .def_property_readonly("factorizations", &ReliefSolver::factorizations)
+      .def_property_readonly("memory_bytes", &ReliefSolver::memory_bytes,
+                             "What the solver keeps in memory, in bytes: its factorizations and analysis (CHOLMOD's "
+                             "own sizes), the system and the mesh-sized arrays kept for re-solves.");
 }

@@ -101,6 +101,7 @@ py::list parameters_to_python() {
     entry["unset"] = p.unset;
     entry["property"] = p.property_name();
     entry["for_artists"] = p.for_artists;
+    entry["advanced"] = p.advanced;
     entry["cli"] = "--" + p.cli_name();
     const auto python = [](const ParameterValue& value) -> py::object {
       return py::module_::import("json").attr("loads")(parameter_json(value).dump());

@@ -49,6 +49,23 @@ cholmod_sparse* lower_triangle(const Eigen::SparseMatrix<double>& matrix, cholmo
   return a;
 }
 
+// The bytes of a factor's arrays, from CHOLMOD's own sizes: the permutation and column counts,
+// and a supernodal factor's supernodes, their row indices and values (xsize), or a simplicial
+// one's columns (nzmax). A symbolic factor holds no values.
+double factor_bytes(const cholmod_factor* factor) {
+  const double index = factor->itype == CHOLMOD_LONG ? sizeof(SuiteSparse_long) : sizeof(int);
+  const double value = factor->xtype == CHOLMOD_PATTERN ? 0.0 : factor->xtype == CHOLMOD_REAL ? 8.0 : 16.0;
+  const double n = static_cast<double>(factor->n);
+  double bytes = 2.0 * n * index;  // Perm, ColCount
+  if (factor->is_super) {
+    bytes += 3.0 * static_cast<double>(factor->nsuper + 1) * index + static_cast<double>(factor->ssize) * index;
+    bytes += static_cast<double>(factor->xsize) * value;
+  } else if (factor->xtype != CHOLMOD_PATTERN) {
+    bytes += static_cast<double>(factor->nzmax) * (index + value) + (4.0 * n + 5.0) * index;  // i, x; p, nz, next, prev
+  }
+  return bytes;
+}
+
 }  // namespace
 
 struct CholmodAnalysis::Impl {
@@ -93,6 +110,7 @@ CholmodAnalysis& CholmodAnalysis::operator=(CholmodAnalysis&&) noexcept = defaul
 Eigen::Index CholmodAnalysis::size() const { return impl_->n; }
 double CholmodAnalysis::factor_flops() const { return impl_->flops; }
 double CholmodAnalysis::factor_nonzeros() const { return impl_->nonzeros; }
+double CholmodAnalysis::bytes() const { return impl_->symbolic ? factor_bytes(impl_->symbolic) : 0.0; }
 
 struct CholmodFactor::Impl {
   Common common;
@@ -133,6 +151,11 @@ CholmodFactor::CholmodFactor(const CholmodAnalysis& analysis, const Eigen::Spars
 
 CholmodFactor::CholmodFactor(const Eigen::SparseMatrix<double>& matrix)
     : CholmodFactor(CholmodAnalysis(matrix), matrix) {}
+
+double CholmodFactor::bytes() const {
+  const double kept = static_cast<double>(impl_->position.size() + impl_->supernode_of.size()) * sizeof(SuiteSparse_long);
+  return (impl_->factor ? factor_bytes(impl_->factor) : 0.0) + kept;
+}
 
 CholmodFactor::~CholmodFactor() = default;
 CholmodFactor::CholmodFactor(CholmodFactor&&) noexcept = default;

@@ -33,6 +33,7 @@ class CholmodAnalysis {
   Eigen::Index size() const;
   double factor_flops() const;     // of one numeric factorization
   double factor_nonzeros() const;  // in L: a solve reads each twice
+  double bytes() const;            // what the symbolic factor holds (CHOLMOD's own arrays)
 
  private:
   friend class CholmodFactor;
@@ -65,6 +66,8 @@ class CholmodFactor {
   // the factor's order (those of forward()'s result). The columns are solved side by side on
   // the cores.
   std::vector<SparseColumn> forward(const std::vector<SparseColumn>& columns) const;
+
+  double bytes() const;  // what the factor holds: CHOLMOD's arrays, and the order kept beside them
 
  private:
   struct Impl;

@@ -1,5 +1,7 @@
 #include "enhance.hpp"
 
+#include "memory_size.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -106,6 +108,12 @@ Eigen::VectorXd Enhancer::divergence(const Vertices& compressed, double alpha, d
   }
   const Vertices enhanced = enhanced_normals(compressed_->normals, compressed_->smoothed, beta, limit);
   return corner_divergence(surface_.normalized, faces, target_corner_depths(compressed, faces, enhanced, face_sign_));
+}
+
+double Enhancer::bytes() const {
+  double bytes = model_detail_ ? bytes_of(*model_detail_) : 0.0;
+  if (compressed_) bytes += bytes_of(compressed_->normals) + bytes_of(compressed_->smoothed);
+  return bytes;
 }
 
 }  // namespace rilievo

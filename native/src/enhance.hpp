@@ -43,6 +43,7 @@ class Enhancer {
   // The target divergence div g for the located surface `compressed` at `alpha`, its detail
   // enhanced by `beta`.
   Eigen::VectorXd divergence(const Vertices& compressed, double alpha, double beta);
+  double bytes() const;  // what it keeps between solves
 
  private:
   const Surface& surface_;

@@ -75,4 +75,10 @@ Eigen::VectorXd FactorizationCache::solve(const Eigen::VectorXd& rhs, const std:
   return nearest->solve(rhs, fixed, fixed_values);
 }
 
+double FactorizationCache::bytes() const {
+  double bytes = analysis_ ? analysis_->bytes() : 0.0;
+  for (const ConstrainedSystem& kept : kept_) bytes += kept.bytes();
+  return bytes;
+}
+
 }  // namespace rilievo

@@ -52,6 +52,8 @@ class FactorizationCache {
   // x with x[fixed[k]] = fixed_values[k] minimizing ½xᵀAx − bᵀx; `fixed` ascending and unique.
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed, const Eigen::VectorXd& fixed_values);
   int factorizations() const { return factorizations_; }
+  // What it keeps: the analysis (once taken) and the kept factorizations with their updates.
+  double bytes() const;
 
  private:
   const CholmodAnalysis& analysis();

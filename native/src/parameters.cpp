@@ -94,6 +94,12 @@ Parameter developers_only(Parameter parameter) {
   return parameter;
 }
 
+// In the panel, but in its Advanced sub-panel: what most runs leave as it is.
+Parameter advanced(Parameter parameter) {
+  parameter.advanced = true;
+  return parameter;
+}
+
 constexpr double unbounded = std::numeric_limits<double>::infinity();
 using Kind = ParameterKind;
 
@@ -124,14 +130,14 @@ std::vector<Parameter> make_table() {
     beta.artist_default = 2.0;  // where the slider starts once auto is off
     add(stored(beta, [](auto& run) -> auto& { return run.relief.enhance.beta; }));
   }
-  add(stored(ranged(described("detail_limit", Kind::Number, "detail limit", "Detail limit", "", "shape", "",
+  add(stored(advanced(ranged(described("detail_limit", Kind::Number, "detail limit", "Detail limit", "", "shape", "",
                               "the enhanced detail angle is at most this times the model's own; 0 = no limit (the "
                               "paper's formula)"),
-                    0.0, unbounded),
+                    0.0, unbounded)),
              [](auto& run) -> auto& { return run.relief.enhance.detail_limit; }));
-  add(stored(ranged(described("smoothing", Kind::Integer, "smoothing iterations", "Smoothing passes", "", "shape", "",
+  add(stored(advanced(ranged(described("smoothing", Kind::Integer, "smoothing iterations", "Smoothing passes", "", "shape", "",
                               "Laplacian filtering passes that give the smoothed normals n°"),
-                    0.0, unbounded),
+                    0.0, unbounded)),
              [](auto& run) -> auto& { return run.relief.enhance.smoothing_iterations; }));
 
   // The handles on the back.
@@ -171,24 +177,24 @@ std::vector<Parameter> make_table() {
   }
 
   // The solve.
-  add(stored(ranged(described("gradient_weight", Kind::Number, "gradient weight", "Shape hold", "λ", "solve", "",
+  add(stored(advanced(ranged(described("gradient_weight", Kind::Number, "gradient weight", "Shape hold", "λ", "solve", "",
                               "weight of the first-order term that holds the large-scale shape; 0 = the paper's pure "
                               "bi-Laplacian"),
-                    0.0, unbounded),
+                    0.0, unbounded)),
              [](auto& run) -> auto& { return run.relief.solve.gradient_weight; }));
   {
     Parameter method = described("method", Kind::Choice, "method", "Method", "", "solve", "",
                                  "the paper's method, or a baseline: compress (and cut at the plane), laplacian "
                                  "(first-order solve), attach-only (only the attaching points held)");
     method.choices = {"paper", "compress", "laplacian", "attach-only"};
-    add(chosen<Method>(method, [](auto& run) -> auto& { return run.relief.method; }));
+    add(chosen<Method>(advanced(method), [](auto& run) -> auto& { return run.relief.method; }));
   }
   {
     Parameter solver = described("solver", Kind::Choice, "solver", "Solver", "", "solve", "",
                                  "fast: kept factorizations with Schur updates; reference: every solve factored "
                                  "afresh (slow, the fast one's oracle)");
     solver.choices = {"fast", "reference"};
-    add(chosen<SolveBackend>(solver, [](auto& run) -> auto& { return run.relief.solve.backend; }));
+    add(chosen<SolveBackend>(advanced(solver), [](auto& run) -> auto& { return run.relief.solve.backend; }));
   }
   {
     Parameter memory = ranged(described("memory_limit_gb", Kind::Number, "the memory limit", "Memory limit", "",
@@ -200,7 +206,7 @@ std::vector<Parameter> make_table() {
     memory.set = [](RunParameters& run, const ParameterValue& value) {
       run.relief.solve.memory_limit_bytes = std::get<double>(value) * 1e9;
     };
-    add(developers_only(memory));
+    add(advanced(memory));
   }
   {
     Parameter frame = described("frame", Kind::Choice, "frame", "Frame", "", "output", "",
@@ -213,8 +219,8 @@ std::vector<Parameter> make_table() {
   // Ready to make: the size, the plate, the sampling.
   {
     Parameter depth = printing(unset_means(
-        ranged(described("depth", Kind::Number, "the depth", "Depth", "", "make", "",
-                         "the relief's exact height above the plane: mm when a size is given, else output units"),
+        ranged(described("depth", Kind::Number, "the depth", "Depth", "", "make", "mm",
+                         "the relief's exact height above the plane (without a size, one input unit is one mm)"),
                0.0, unbounded, true),
         "as α gives it"));
     depth.property = "depth_mm";

@@ -10,6 +10,7 @@
 #include "enhance.hpp"
 #include "factorization_cache.hpp"
 #include "locate.hpp"
+#include "memory_size.hpp"
 #include "parts.hpp"
 #include "quality.hpp"
 #include "stage.hpp"
@@ -244,6 +245,33 @@ ReliefSolver& ReliefSolver::operator=(ReliefSolver&&) noexcept = default;
 const Relief& ReliefSolver::relief() const { return state_->relief; }
 int ReliefSolver::factorizations() const { return state_->factorizations ? state_->factorizations->factorizations() : 0; }
 void ReliefSolver::set_progress(ProgressFn progress) { state_->progress = std::move(progress); }
+
+double ReliefSolver::memory_bytes() const {
+  const State& s = *state_;
+  const auto mesh_bytes = [](const Mesh& mesh) { return bytes_of(mesh.vertices) + bytes_of(mesh.faces); };
+  const auto handle_bytes = [](const HandleSets& h) {
+    return bytes_of(h.back) + bytes_of(h.attaching) + bytes_of(h.connection);
+  };
+  const Surface& surface = s.surface;
+  double bytes = mesh_bytes(s.mesh) + mesh_bytes(surface.weld.surface) + bytes_of(surface.weld.representative) +
+                 bytes_of(surface.weld.first) + mesh_bytes(surface.welded) + bytes_of(surface.normalized) +
+                 bytes_of(surface.adjacency.offsets) + bytes_of(surface.adjacency.neighbors);
+  bytes += bytes_of(s.facts.pieces.part) + bytes_of(s.facts.input_parts.part) + bytes_of(s.facts.face_sign);
+  bytes += bytes_of(s.location.positions) + bytes_of(s.location.depth) + bytes_of(s.location.visibility.from_back) +
+           bytes_of(s.location.visibility.from_front) + bytes_of(s.reference);
+  if (s.compared_with) bytes += bytes_of(s.compared_with->normals) + bytes_of(s.compared_with->normal_map);
+  if (s.system) bytes += bytes_of(s.system->stiffness) + bytes_of(s.system->mass) + bytes_of(s.system->matrix);
+  if (s.factorizations) bytes += s.factorizations->bytes();
+  if (s.enhancer) bytes += s.enhancer->bytes();
+  if (s.connection_pairs) bytes += bytes_of(*s.connection_pairs);
+  bytes += handle_bytes(s.handles) + bytes_of(s.constraints.vertices) + bytes_of(s.constraints.depths) +
+           bytes_of(s.constraints.anchors) + bytes_of(s.divergence) + bytes_of(s.attachment.depth) +
+           bytes_of(s.attachment.fixed) + bytes_of(s.attachment.guards);
+  const Relief& r = s.relief;
+  bytes += bytes_of(r.vertices) + bytes_of(r.depth) + bytes_of(r.reference) + bytes_of(r.located) +
+           handle_bytes(r.handles) + bytes_of(r.guards) + bytes_of(r.anchors);
+  return bytes;
+}
 
 const Relief& ReliefSolver::resolve_beta(std::optional<double> beta, Measure measure) {
   return resolve_alpha(state_->params.locate.alpha, beta, measure);

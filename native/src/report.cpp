@@ -6,6 +6,14 @@ nlohmann::json handles_json(const HandleSets& handles) {
   return {{"back", handles.back}, {"attaching", handles.attaching}, {"connection", handles.connection}};
 }
 
+nlohmann::json estimate_json(const RunEstimate& estimate, double memory_limit_bytes) {
+  return {{"vertices", estimate.vertices},
+          {"peak_bytes", estimate.peak_bytes},
+          {"seconds", estimate.seconds},
+          {"memory_limit_bytes", memory_limit_bytes},
+          {"fits", estimate.peak_bytes <= memory_limit_bytes}};
+}
+
 nlohmann::json input_json(const InputSummary& input) {
   return {{"vertices", input.vertices},
         {"faces", input.faces},

@@ -1,11 +1,14 @@
 #include "solver.hpp"
 
+#include "memory_size.hpp"
+
 #include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <stdexcept>
+#include <unordered_set>
 
 namespace rilievo {
 
@@ -216,6 +219,19 @@ Eigen::VectorXd solve_constrained(const SparseMatrix& system, const std::vector<
                                   const Eigen::VectorXd& rhs, const Eigen::VectorXd& fixed_values) {
   const CholmodAnalysis analysis(system);
   return ConstrainedSystem(system, analysis, fixed).solve(rhs, fixed_values);
+}
+
+double ConstrainedSystem::bytes() const {
+  // A column is shared between the kept ones and the Schur complement's: counted once.
+  std::unordered_set<const CholmodFactor::SparseColumn*> columns;
+  for (const auto& [unknown, column] : forward_) columns.insert(column.get());
+  for (const auto& column : schur_.columns) columns.insert(column.get());
+  double bytes = factor_.bytes() + bytes_of(fixed_) + bytes_of(is_fixed_) + bytes_of(forwarded_) +
+                 bytes_of(forwarded_from_) + bytes_of(schur_.unknowns) + bytes_of(schur_.gram) +
+                 bytes_of(schur_.balance) + bytes_of(schur_.balanced) + bytes_of(schur_.lu.matrixLU()) +
+                 2.0 * static_cast<double>(schur_.lu.rows()) * sizeof(int);
+  for (const CholmodFactor::SparseColumn* column : columns) bytes += bytes_of(*column);
+  return bytes;
 }
 
 }  // namespace rilievo

@@ -39,6 +39,8 @@ class ConstrainedSystem {
   // (another β, α or right-hand side) needs none.
   size_t unsolved_columns(const std::vector<int>& fixed) const;
   const std::vector<int>& fixed() const { return fixed_; }
+  // What it keeps: the factor, the forward-solved columns and the last Schur complement.
+  double bytes() const;
 
  private:
   std::vector<int> differing(const std::vector<int>& fixed) const;  // fixed in one set, free in the other

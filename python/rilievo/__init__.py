@@ -8,7 +8,8 @@ A relief of a triangle mesh, from NumPy arrays::
     rilievo.write_mesh("relief.obj", relief["vertices"], faces)
 
 ``ReliefSolver`` keeps the factorizations for new α, β or edited handles without factoring
-again; ``make_printable`` gives the relief at an exact depth and size in millimetres, fused with
+again (``memory_bytes`` says what it holds); ``estimate`` says what a run would need before it
+starts; ``make_printable`` gives the relief at an exact depth and size in millimetres, fused with
 a base plate into one closed solid, and a 16-bit height map. Bad input raises ValueError (with
 the message the ``rilievo`` command prints), memory that runs out MemoryError and a failed stage
 RuntimeError, each naming the stage; ``progress=`` hears each stage and ``cancel=`` (a
@@ -20,6 +21,7 @@ from importlib import metadata as _metadata
 from ._rilievo import (
     Cancelled,
     ReliefSolver,
+    estimate,
     make_printable,
     make_relief,
     parameters,
@@ -39,6 +41,7 @@ __all__ = [
     "Cancelled",
     "ReliefSolver",
     "cli_path",
+    "estimate",
     "make_printable",
     "make_relief",
     "parameters",

@@ -111,6 +111,36 @@ class ReliefSolver:
     def measure_quality(self) -> Relief: ...
     @property
     def factorizations(self) -> int: ...
+    @property
+    def memory_bytes(self) -> float:
+        """What it keeps in memory: factorizations and analysis (CHOLMOD's sizes), system, arrays."""
+
+
+class InputSummary(TypedDict):
+    vertices: int
+    faces: int
+    parts: int
+    welded_vertices: int
+    depth_extent: float
+    hygiene: dict[str, int]
+
+
+class RunEstimate(TypedDict):
+    vertices: int
+    peak_bytes: float
+    seconds: float
+    memory_limit_bytes: float
+    fits: bool
+
+
+class DryRun(TypedDict, total=False):
+    input: InputSummary  # left out with inspect=False
+    estimate: RunEstimate
+
+
+def estimate(vertices: ArrayLike, faces: ArrayLike, *, inspect: bool = True, **relief_parameters: Any) -> DryRun:
+    """What make_relief with these arguments would start from and need, without running it (the CLI's
+    --dry-run); inspect=False skips reading the mesh and gives the estimate alone."""
 
 
 class Parameter(TypedDict):
@@ -129,6 +159,7 @@ class Parameter(TypedDict):
     unset: str
     property: str
     for_artists: bool
+    advanced: bool
     cli: str
     default: Any
     artist_default: Any

@@ -140,6 +140,37 @@ def test_solver_resolves_edited_handles_like_a_fresh_run():
         solver.resolve_handles(None)
 
 
+def test_a_solver_says_what_it_keeps_in_memory():
+    vertices, faces = bumps(40)
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    kept = solver.memory_bytes
+    # At least the mesh-sized arrays it keeps (the input, the welded surface, the relief, ...), at
+    # most what the engine's estimate gives the whole run at its peak.
+    assert kept > 20 * vertices.nbytes
+    assert kept < _rilievo.estimate(vertices, faces, inspect=False)["estimate"]["peak_bytes"]
+    handles = {name: ids.tolist() for name, ids in solver.relief()["handles"].items()}
+    taken = set().union(*handles.values())
+    handles["back"] += [int(v) for v in np.argsort(vertices[:, 2])[:40:4] if int(v) not in taken]
+    solver.resolve_handles(handles)
+    assert solver.memory_bytes > kept, "the update's columns and Schur complement are kept too"
+
+
+def test_estimate_is_the_dry_run():
+    vertices, faces = bumps(20)
+    dry_run = _rilievo.estimate(vertices, faces, alpha=0.3)
+    assert dry_run["input"]["vertices"] == len(vertices) and dry_run["input"]["faces"] == len(faces)
+    # Its bumpy top and flat back are two open sheets, not joined at the rim: two parts, two holes.
+    assert dry_run["input"]["parts"] == 2 and dry_run["input"]["hygiene"]["holes"] == 2
+    estimate = dry_run["estimate"]
+    assert estimate["vertices"] == len(vertices) and estimate["peak_bytes"] > 0 and estimate["seconds"] > 0
+    assert estimate["fits"] == (estimate["peak_bytes"] <= estimate["memory_limit_bytes"])
+    assert set(_rilievo.estimate(vertices, faces, inspect=False)) == {"estimate"}
+    tight = _rilievo.estimate(vertices, faces, memory_limit_gb=1e-6)["estimate"]
+    assert tight["memory_limit_bytes"] == pytest.approx(1e3) and not tight["fits"]
+    with pytest.raises(ValueError, match="alpha"):
+        _rilievo.estimate(vertices, faces, alpha=2.0)
+
+
 def test_make_printable_gives_a_sized_relief_a_solid_and_a_height_map(tmp_path):
     vertices, faces = bumps(30)
     made = _rilievo.make_printable(vertices, faces, width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0,

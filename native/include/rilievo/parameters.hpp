@@ -46,6 +46,7 @@ struct Parameter {
   std::string property;              // the add-on's property, when it differs from `name`
   ParameterValue artist_default;     // the panel's start where it differs from the engine's default
   bool for_artists = true;           // offered in the add-on's panel; else the CLI and Python only
+  bool advanced = false;             // in the panel's Advanced sub-panel, closed by default, not its group's
   std::vector<std::string> cli_aliases;  // other CLI spellings kept for scripts ("depth-mm")
 
   std::function<ParameterValue(const RunParameters&)> get;

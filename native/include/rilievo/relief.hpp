@@ -134,6 +134,9 @@ class ReliefSolver {
   // The quality figures of the current relief, when its re-solve left them out.
   const Relief& measure_quality();
   int factorizations() const;  // numeric factorizations of the system so far
+  // What it keeps in memory, in bytes: its factorizations and analysis (CHOLMOD's own sizes),
+  // the system and every mesh-sized array kept for re-solves.
+  double memory_bytes() const;
   void set_progress(ProgressFn progress);  // what hears the re-solves' stages from now on
 
  private:

@@ -2,6 +2,7 @@
 // The relief's report as JSON: input, params, handles, quality, seconds.
 #include <rilievo/parameters.hpp>
 #include <rilievo/relief.hpp>
+#include <rilievo/resources.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -9,6 +10,8 @@ namespace rilievo {
 
 nlohmann::json report_json(const Relief& relief);
 nlohmann::json input_json(const InputSummary& input);  // the report's "input"
+// --dry-run's "estimate": the estimate against the memory a run may use.
+nlohmann::json estimate_json(const RunEstimate& estimate, double memory_limit_bytes);
 nlohmann::json handles_json(const HandleSets& handles);
 nlohmann::json parameter_json(const ParameterValue& value);  // null when unset, [x, y, z] for a direction
 
