@@ -15,10 +15,12 @@ import bpy
 from . import jobs, live, operators, props, ui
 
 CLASSES = props.CLASSES + operators.CLASSES + ui.CLASSES
-# What each handler list calls: a loaded file lets the kept solvers go, and an undo, redo or load
-# makes what running jobs read from the scene stale.
+# What each handler list calls: a loaded file lets the kept solvers go, a relief deleted or undone
+# its own, and an undo, redo or load makes what running jobs read from the scene stale.
 HANDLERS = (("load_pre", live.forget_solvers), ("load_pre", jobs.scene_changed),
-            ("undo_post", jobs.scene_changed), ("redo_post", jobs.scene_changed))
+            ("undo_post", jobs.scene_changed), ("redo_post", jobs.scene_changed),
+            ("depsgraph_update_post", live.drop_gone_solvers), ("undo_post", live.drop_gone_solvers),
+            ("redo_post", live.drop_gone_solvers))
 
 
 def register():
@@ -27,10 +29,12 @@ def register():
     bpy.types.Scene.rilievo = bpy.props.PointerProperty(type=props.RilievoSettings)
     for kind, handler in HANDLERS:
         getattr(bpy.app.handlers, kind).append(handler)
+    bpy.types.VIEW3D_MT_object.append(ui.object_menu_entry)
 
 
 def unregister():
     jobs.stop_all()
+    bpy.types.VIEW3D_MT_object.remove(ui.object_menu_entry)
     for kind, handler in HANDLERS:
         if handler in getattr(bpy.app.handlers, kind):
             getattr(bpy.app.handlers, kind).remove(handler)

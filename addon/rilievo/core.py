@@ -1,4 +1,5 @@
-"""What the add-on computes without Blender: parameters, view vectors, handle sets, summaries.
+"""What the add-on computes without Blender: parameters and their units, view vectors, handle sets,
+a run's progress from its stages, summaries.
 
 Kept free of bpy so it can be read and tested on its own; the operators hand it plain values
 and NumPy arrays.
@@ -33,9 +34,14 @@ def enum_identifier(choice):
     return choice.upper().replace("-", "_")
 
 
-def engine_value(parameter, settings):
+def is_length(parameter):
+    """A length in the scene's units in Blender: the table's millimetres and input units."""
+    return parameter["unit"] in ("mm", "input units")
+
+
+def engine_value(parameter, settings, mm_per_unit=1.0):
     """A parameter's value for the engine from the settings (any object with the properties);
-    None leaves it unset."""
+    None leaves it unset. A length in mm is held in scene units: `mm_per_unit` converts it."""
     switch = auto_switch(parameter)
     if switch and getattr(settings, switch):
         return None
@@ -44,14 +50,21 @@ def engine_value(parameter, settings):
         return None
     if parameter["kind"] == "choice":
         return next(choice for choice in parameter["choices"] if enum_identifier(choice) == value)
+    if parameter["unit"] == "mm":
+        return value * mm_per_unit
     return value
 
 
-def engine_params(settings, table, scope="relief"):
+def engine_params(settings, table, scope="relief", mm_per_unit=1.0):
     """Keyword parameters for the engine from the scene settings: every parameter of `scope` in the
     engine's table (engine.parameters()) that the panel offers."""
-    return {parameter["name"]: engine_value(parameter, settings)
+    return {parameter["name"]: engine_value(parameter, settings, mm_per_unit)
             for parameter in table if parameter["scope"] == scope and parameter["for_artists"]}
+
+
+def mm_per_unit(scale_length):
+    """Millimetres in one Blender unit: a scene unit is `scale_length` metres."""
+    return 1000.0 * scale_length
 
 
 def view_from_rotation(rotation):
@@ -82,6 +95,108 @@ def world_positions(local, matrix_world):
 def handle_sets(memberships):
     """{'back': indices, ...} from {'back': boolean array, ...} (vertices in each group)."""
     return {name: np.flatnonzero(members).astype(np.int64).tolist() for name, members in memberships.items()}
+
+
+# The engine's stages as an artist reads them, and each one's typical share of a first run in
+# percent: the benchmark's (docs/speed.md) on the blobs of 100k and 1M vertices and the 327k
+# figure, where the solve takes four fifths and preparing the surface a tenth. "plate" is Make
+# Printable's solid and height map (measured on Suzanne at 100 dpi: see the commit).
+STAGES = {
+    "frame": ("Preparing the surface", 9.0),
+    "locate": ("Placing the model", 3.0),
+    "handles": ("Taking your handles", 1.0),
+    "back_handles": ("Finding back handles", 2.0),
+    "attach": ("Choosing attaching points", 0.5),
+    "connect": ("Connecting parts", 1.0),
+    "targets": ("Moving the handles", 0.5),
+    "enhance": ("Enhancing detail", 2.0),
+    "solve": ("Solving", 80.0),
+    "quality": ("Measuring quality", 2.0),
+    "plate": ("Building the solid", 5.0),
+}
+SELECTING = ("back_handles", "attach", "connect")
+SOLVING = ("targets", "enhance", "solve")
+
+
+def expected_stages(first_run=True, handles_given=False, solves=True, printing=False):
+    """The stages a run will report, in order: a first run prepares the surface; handles are
+    selected unless given; the compress baseline solves nothing."""
+    stages = ["frame", "locate"] if first_run else []
+    if solves:
+        stages += ["handles"] if handles_given else list(SELECTING)
+        stages += list(SOLVING)
+    stages.append("quality")
+    if printing:
+        stages.append("plate")
+    return stages
+
+
+def stage_label(stage):
+    return STAGES.get(stage, (stage.replace("_", " ").capitalize(), 1.0))[0]
+
+
+class StageProgress:
+    """A run's share done from the engine's stage events: the typical shares (STAGES) of the stages
+    ended, out of those the run will report, and of the running stage the part its typical time
+    has passed (from the engine's estimate of the whole run), never more than nine tenths of it.
+    Stages the run repeats (Make Printable's depth fit re-solves) count once; the share only
+    grows and stays below 1 until the run is done."""
+
+    def __init__(self, stages, expected_seconds):
+        self.stages = list(stages)
+        self.expected_seconds = max(float(expected_seconds), 1e-3)
+        self.ended = set()
+        self.stage = None
+        self.stage_started = None
+        self._share = 0.0
+
+    def _weight(self, stage):
+        return STAGES.get(stage, ("", 1.0))[1]
+
+    def heard(self, stage, seconds, when):
+        """One event: `stage` starts (seconds None) or ends, at monotonic time `when`."""
+        if stage not in self.stages:
+            self.stages.append(stage)
+        if seconds is None:
+            self.stage, self.stage_started = stage, when
+        else:
+            self.ended.add(stage)
+            if self.stage == stage:
+                self.stage = None
+
+    def share(self, now):
+        total = sum(self._weight(stage) for stage in self.stages)
+        done = sum(self._weight(stage) for stage in self.ended)
+        if self.stage is not None and self.stage not in self.ended:
+            weight = self._weight(self.stage)
+            typical = self.expected_seconds * weight / 100.0  # the weights are a first run's percents
+            done += weight * min(0.9, (now - self.stage_started) / typical)
+        self._share = max(self._share, min(done / total, 0.99))
+        return self._share
+
+    def text(self, now):
+        """"Solving — 42 %": what the status bar and the panel show."""
+        label = stage_label(self.stage) if self.stage else "Starting"
+        return f"{label} — {100.0 * self.share(now):.0f} %"
+
+
+def megabytes(bytes_):
+    return f"{bytes_ / 1e9:.2f} GB" if bytes_ >= 1e9 else f"{bytes_ / 1e6:.0f} MB"
+
+
+def estimate_lines(dry_run):
+    """The dry run's figures for the panel: (label, value) pairs."""
+    estimate = dry_run["estimate"]
+    lines = []
+    if "input" in dry_run:
+        source = dry_run["input"]
+        lines += [("Vertices", f"{source['vertices']:,}"), ("Faces", f"{source['faces']:,}"),
+                  ("Parts", f"{source['parts']}")]
+        if source.get("welded_vertices"):
+            lines.append(("Welded", f"{source['welded_vertices']:,}"))
+    lines += [("Memory", f"{megabytes(estimate['peak_bytes'])} of {megabytes(estimate['memory_limit_bytes'])}"),
+              ("Time", f"about {estimate['seconds']:.1f} s")]
+    return lines
 
 
 def summary(report):

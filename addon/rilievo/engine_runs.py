@@ -2,11 +2,12 @@
 main thread), the settings it reads them from (the scene's, with the operator's own on top), and
 the operator's life around the engine — modal with a worker thread in the UI, direct under
 --background — which changes the scene only once the engine has succeeded."""
+import time
 import uuid
 
 import bpy
 import numpy as np
-from bpy.props import FloatProperty
+from bpy.props import BoolProperty, FloatProperty
 from mathutils import Vector
 
 from . import bridge, core, jobs, live, props
@@ -20,7 +21,8 @@ ENGINE_ERRORS = (ValueError, RuntimeError, MemoryError) + ((engine.Cancelled,) i
 # parameter the panel offers, of the relief's scope or also the print's.
 VIEW_SETTINGS = ("view_source", "axis")
 RELIEF_SETTINGS = VIEW_SETTINGS + tuple(p["property"] for p in props.TABLE if p["for_artists"] and p["scope"] == "relief")
-PRINT_SETTINGS = tuple(p["property"] for p in props.TABLE if p["for_artists"] and p["scope"] == "print") + ("export_path",)
+PRINT_SETTINGS = tuple(p["property"] for p in props.TABLE if p["for_artists"] and p["scope"] == "print") + (
+    "export_path", "height_map_path")
 
 
 class Request:
@@ -33,6 +35,7 @@ class Request:
         self.triangles = triangles
         self.params = params
         self.handles = None
+        self.corners = None  # the source's topology as read (bridge.evaluated_triangles)
         self.live = False
         self.solver = None
         self.relief_name = None
@@ -48,6 +51,16 @@ class Request:
                                           **listening)
         return self.solver.relief()
 
+    def stages(self):
+        """The stages this run will report, for its progress."""
+        return core.expected_stages(first_run=self.solver is None, handles_given=self.handles is not None,
+                                    solves=self.params.get("method") != "compress")
+
+    def progress(self):
+        """How its share done is told: the stages to come, the engine's estimate of the run's time."""
+        seconds = engine.estimate(self.vertices, self.triangles, inspect=False)["estimate"]["seconds"]
+        return core.StageProgress(self.stages(), seconds)
+
     def gone(self):
         """Why the scene can no longer take this request's result: an object it came from was
         deleted. None while they are all there."""
@@ -58,30 +71,48 @@ class Request:
 
 
 class PrintRequest(Request):
-    """Make Printable's work: the relief at its depth and size, the plate solid, the height map."""
+    """Make Printable's work: the relief at its depth and size, the plate solid, the height map.
+    The engine works in millimetres: the model goes in scaled from scene units to millimetres
+    (`mm_per_unit`), so that without a size the solid keeps the model's size in the scene, and its
+    lengths in input units with it; the solid comes back in scene units."""
 
-    def __init__(self, source, vertices, triangles, params, print_params, export_path):
-        super().__init__(source, vertices, triangles, params)
+    def __init__(self, source, vertices, triangles, params, print_params, mm_per_unit, export_path, height_map_path):
+        scaled = {name: value * mm_per_unit if value is not None and name in LENGTHS_IN_INPUT_UNITS else value
+                  for name, value in params.items()}
+        super().__init__(source, vertices * mm_per_unit, triangles, scaled)
         self.print_params = print_params
+        self.mm_per_unit = mm_per_unit
         self.export_path = export_path
+        self.height_map_path = height_map_path
 
     def run(self, progress=None, cancel=None):
         made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params,
                                      progress=progress, cancel=cancel)
-        if self.export_path:  # before anything enters the scene: a failed export changes nothing
+        # Before anything enters the scene: a failed export changes nothing.
+        if self.export_path:
             engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
+        if self.height_map_path:
+            engine.write_height_map(self.height_map_path, made["height_map"])
         return made
+
+    def stages(self):
+        return core.expected_stages(solves=self.params.get("method") != "compress", printing=True)
+
+
+LENGTHS_IN_INPUT_UNITS = {p["name"] for p in props.TABLE if p["unit"] == "input units"}
 
 
 class SettingsView:
     """The scene settings, with the operator's explicitly set properties on top. An operator has one
-    property for a parameter and its auto switch: a negative value means auto."""
+    property for a parameter and, for one with an Auto switch, the switch too; a script may leave the
+    switch out and give a negative value for auto."""
 
     def __init__(self, settings, operator):
         self._settings = settings
         self._operator = operator
         own = operator.properties.bl_rna.properties.keys()
-        self._set = {name for name in own if operator.properties.is_property_set(name)}
+        self._own = [name for name in own if name != "rna_type"]
+        self._set = {name for name in self._own if operator.properties.is_property_set(name)}
 
     def __getattr__(self, name):
         if name in self._set:
@@ -91,10 +122,21 @@ class SettingsView:
             return getattr(self._operator, switched) < 0.0
         return getattr(self._settings, name)
 
+    def record(self):
+        """Writes the values this run uses into the operator's properties, so the redo panel shows
+        them (and a redo starts from them). A value that was auto keeps the scene's number beside
+        its switch, for when the switch is turned off there."""
+        used = {name: getattr(self, name) for name in self._own}  # all read before any is written
+        for name, value in used.items():
+            if f"{name}_auto" in used and value < 0.0:
+                value = getattr(self._settings, name)
+            setattr(self._operator, name, value)
+
 
 def operator_settings(names):
-    """A class decorator: the settings `names` as operator properties, for scripts to set. They carry
-    no update callback: only the scene's settings are Live."""
+    """A class decorator: the settings `names` as operator properties, for scripts to set and for
+    the redo panel. They carry no update callback (only the scene's settings are Live) and are not
+    remembered from one call to the next (SKIP_SAVE): a click takes the panel's settings."""
 
     def decorate(cls):
         annotations = dict(cls.__dict__.get("__annotations__", {}))
@@ -103,16 +145,29 @@ def operator_settings(names):
         for name in names:
             parameter = by_property.get(name)
             if parameter is None:
-                annotations[name] = view[name]
+                annotations[name] = skip_save(view[name])
             elif core.auto_switch(parameter):
-                annotations[name] = FloatProperty(name=parameter["label"], description="Negative: auto",
-                                                  default=-1.0, max=parameter["maximum"])
+                label = parameter["label"] + (f" ({parameter['symbol']})" if parameter["symbol"] else "")
+                annotations[name] = FloatProperty(name=label, description=props.describe(parameter) + "; negative: auto",
+                                                  default=-1.0, min=-1.0, max=parameter["maximum"],
+                                                  options={"SKIP_SAVE"})
+                annotations[core.auto_switch(parameter)] = BoolProperty(
+                    name="Auto", description=f"Leave it to the engine: {parameter['unset']}", default=True,
+                    options={"SKIP_SAVE"})
             else:
-                annotations[name] = props.parameter_property(parameter)
+                annotations[name] = skip_save(props.parameter_property(parameter))
         cls.__annotations__ = annotations
+        cls.setting_names = tuple(names)
         return cls
 
     return decorate
+
+
+def skip_save(prop):
+    """The same property, not remembered between calls."""
+    function, keywords = prop.function, dict(prop.keywords)
+    keywords["options"] = set(keywords.get("options", set())) | {"SKIP_SAVE"}
+    return function(**keywords)
 
 
 def view_and_up(context, settings, obj):
@@ -141,20 +196,75 @@ def viewport_region(context):
     return None
 
 
+def redraw_panels(context):
+    """Asks every 3D viewport's sidebar to draw again: the panel shows a run's progress."""
+    window_manager = getattr(context, "window_manager", None)
+    for window in (window_manager.windows if window_manager else []):
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                for region in area.regions:
+                    if region.type == "UI":
+                        region.tag_redraw()
+
+
 def source_request(context, obj, settings):
     if obj is None:
         raise ValueError("no active object: select the model to turn into a relief")
     if obj.type != "MESH":
         raise ValueError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh")
-    vertices, triangles = bridge.evaluated_triangles(context, obj)
+    vertices, triangles, corners = bridge.evaluated_triangles(context, obj)
     if len(triangles) == 0:
         raise ValueError(f"'{obj.name}' has no faces")
     view, up = view_and_up(context, settings, obj)
     params = core.engine_params(settings, props.TABLE)
     params.update(view=view, up=up)
     request = Request(obj, vertices, triangles, params)
+    request.corners = corners
     request.live = settings.live
     return request
+
+
+def draw_settings(layout, operator, names):
+    """The redo panel: an operator's settings under the panel's sub-panel titles."""
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    if "view_source" in names:
+        column = layout.column()
+        column.prop(operator, "view_source")
+        if operator.view_source == "AXIS":
+            column.prop(operator, "axis")
+    for panel in props.PANEL_GROUPS + ("advanced",):
+        paths = [name for name in ("export_path", "height_map_path") if name in names] if panel == "make" else []
+        if not props.panel_parameters(panel, names) and not paths:
+            continue
+        layout.label(text=props.GROUP_TITLES.get(panel, "Advanced"))
+        column = layout.column()
+        props.draw_parameters(column, operator, panel, names)
+        for name in paths:
+            column.prop(operator, name)
+
+
+def mesh_refusal(obj):
+    """Why an operator cannot start on `obj` as its model, or None: what poll() tells Blender
+    (and a script, in the error it raises). Faces made by modifiers alone are checked by the run."""
+    if engine is None:
+        return ENGINE_ERROR
+    if obj is None:
+        return "no active object: select the model to turn into a relief"
+    if obj.type != "MESH":
+        return f"'{obj.name}' is a {obj.type.lower()}, not a mesh"
+    if not obj.data.polygons and not obj.modifiers:
+        return f"'{obj.name}' has no faces"
+    return None
+
+
+def refuse_in_poll(cls, reason):
+    """poll()'s answer: False with the reason shown in Blender's tooltip (3.0+), or True."""
+    if reason is None:
+        return True
+    if hasattr(cls, "poll_message_set"):
+        cls.poll_message_set(reason[:1].upper() + reason[1:])
+    return False
 
 
 class EngineOperator:
@@ -163,12 +273,21 @@ class EngineOperator:
     _job = None
     _timer = None
     _request = None
+    setting_names = ()
+
+    @classmethod
+    def poll(cls, context):
+        return refuse_in_poll(cls, mesh_refusal(context.active_object))
 
     def prepare(self, context):
         raise NotImplementedError
 
     def apply(self, context, request, result):
         raise NotImplementedError
+
+    def draw(self, context):
+        """The redo panel: the values the run used, by the panel's groups."""
+        draw_settings(self.layout, self, self.setting_names)
 
     def execute(self, context):
         if engine is None:
@@ -187,14 +306,17 @@ class EngineOperator:
             return self.execute(context)
         try:
             self._request = self.prepare(context)
+            progress = self._request.progress()
         except ENGINE_ERRORS as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self._job = jobs.EngineJob(self._request.run)
+        self._job.progress = progress
         window_manager = context.window_manager
         self._timer = window_manager.event_timer_add(0.1, window=context.window)
         window_manager.progress_begin(0, 100)
         window_manager.modal_handler_add(self)
+        self._show_progress(context)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
@@ -209,8 +331,7 @@ class EngineOperator:
         gone = self._request.gone()
         if gone:
             return self._stop(context, f"Rilievo: {gone}")
-        # The engine reports no fraction: the bar creeps towards the end while it works.
-        context.window_manager.progress_update(int(100 * (1.0 - 1.0 / (1.0 + job.elapsed()))))
+        self._show_progress(context)
         if not job.done:
             return {"RUNNING_MODAL"}
         self._finish(context)
@@ -223,6 +344,17 @@ class EngineOperator:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         return {"FINISHED"}
+
+    def _show_progress(self, context):
+        """The stage running and the share done, from the engine's stage events: in the status bar,
+        Blender's progress indicator and the panel (which reads the job's progress)."""
+        job = self._job
+        job.hear()
+        text = job.progress.text(time.monotonic())
+        context.window_manager.progress_update(int(100 * job.progress.share(time.monotonic())))
+        if context.workspace is not None:
+            context.workspace.status_text_set(f"Rilievo: {text}  (Esc to stop)")
+        redraw_panels(context)
 
     def cancel(self, context):
         """Blender ends the modal run itself (an undo, a file load, a closed window): stop the worker."""
@@ -242,6 +374,10 @@ class EngineOperator:
         if self._timer is not None:
             window_manager.event_timer_remove(self._timer)
             self._timer = None
+        workspace = getattr(context, "workspace", None)
+        if workspace is not None:
+            workspace.status_text_set(None)
+        redraw_panels(context)
 
     def remember(self, context, obj, request, result):
         """The run on its relief: the kept solver under Live, the source, the parameters, the report."""

@@ -27,6 +27,8 @@ class EngineJob:
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
         self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
+        self.progress = None  # a core.StageProgress the main thread feeds with the events (hear())
+        self._heard = 0
         self.started = time.monotonic()
         self._thread = threading.Thread(target=self._run, args=(work,), daemon=True)
         RUNNING.add(self)
@@ -48,6 +50,14 @@ class EngineJob:
             self.done = True
             RUNNING.discard(self)
 
+    def hear(self):
+        """On the main thread: the events the worker reported since the last call, into `progress`."""
+        events = self.events[self._heard:]  # the worker only appends: a slice is a consistent copy
+        self._heard += len(events)
+        if self.progress is not None:
+            for stage, seconds, when in events:
+                self.progress.heard(stage, seconds, when)
+
     def stop(self):
         """Tells the worker to stop at the engine's next stage boundary."""
         if self.stopped_at is None:
@@ -63,6 +73,12 @@ def scene_changed(*_):
     """Handler for undo, redo and file loads: what running jobs read from the scene is stale."""
     for job in list(RUNNING):
         job.scene_changed = True
+
+
+def running():
+    """The job whose progress the panel shows: the newest still running, or None."""
+    jobs = [job for job in RUNNING if job.progress is not None]
+    return max(jobs, key=lambda job: job.started) if jobs else None
 
 
 def stop_all():

@@ -9,17 +9,20 @@ from . import bridge, core
 
 
 class KeptSolver:
-    """A relief's ReliefSolver and the engine parameters it stands at."""
+    """A relief's ReliefSolver, the engine parameters it stands at and the memory it holds (the
+    engine's count, taken when it is kept and after each Live re-solve: the panel shows it)."""
 
     def __init__(self, solver, params):
         self.solver = solver
         self.params = dict(params)
+        self.memory_bytes = solver.memory_bytes
 
 
 # A relief's "rilievo_solver" key (a token written on the object) -> its KeptSolver, kept while
 # Live is on so sliders and Re-solve from edited handles work on kept factorizations. A job takes
 # its solver out while it works on it (a solver is not for two threads at once) and puts it back
-# when it succeeds. Emptied when Live is turned off, before a file loads and on unregister.
+# when it succeeds. A solver whose relief is gone (deleted, undone) is let go at the next depsgraph
+# update or undo step; all are when Live is turned off, before a file loads and on unregister.
 LIVE_SOLVERS = {}
 
 # The parameters a kept solver re-solves for without selecting handles again.
@@ -36,6 +39,19 @@ PENDING_QUALITY = {}
 def forget_solvers(*_):
     LIVE_SOLVERS.clear()
     PENDING_QUALITY.clear()
+
+
+@bpy.app.handlers.persistent
+def drop_gone_solvers(*_):
+    """Handler (depsgraph updates, undo, redo): lets go the solvers whose relief object is no longer
+    in the file's scenes (deleted, or undone), and the memory they hold."""
+    if not LIVE_SOLVERS:
+        return
+    held = {obj.get("rilievo_solver") for obj in bpy.data.objects if "rilievo_solver" in obj and obj.users_collection}
+    for token in [token for token in LIVE_SOLVERS if token not in held]:
+        del LIVE_SOLVERS[token]
+        if PENDING_QUALITY.get("token") == token:
+            PENDING_QUALITY.clear()
 
 
 def parameter_changed(settings, context):
@@ -60,6 +76,7 @@ def live_resolve(context):
     beta = None if settings.beta_auto else settings.beta
     result = kept.solver.resolve_alpha(settings.alpha, beta, measure=False)
     kept.params.update(alpha=settings.alpha, beta=beta)
+    kept.memory_bytes = kept.solver.memory_bytes
     bridge.set_positions(relief, result["vertices"])
     store_report(context, relief, result["report"])
     PENDING_QUALITY.update(token=relief["rilievo_solver"], changed=time.monotonic())

@@ -1,14 +1,17 @@
 """The operators, one class per action: Make Relief, Find Handles, Re-solve from Edited Handles,
-Make Printable. Each reads what it needs from Blender, runs the engine (engine_runs.py) and only
-then changes the scene: a failure or a cancel leaves the scene as it was.
+Make Printable, and Estimate. Each reads what it needs from Blender, runs the engine
+(engine_runs.py) and only then changes the scene: a failure or a cancel leaves the scene as it was.
 """
 import json
+import os
+import tempfile
 
 import bpy
 
 from . import bridge, core, live, props
-from .engine_runs import (PRINT_SETTINGS, RELIEF_SETTINGS, EngineOperator, PrintRequest, Request, SettingsView,
-                          operator_settings, source_request)
+from .engine import engine
+from .engine_runs import (ENGINE_ERRORS, PRINT_SETTINGS, RELIEF_SETTINGS, EngineOperator, PrintRequest, Request,
+                          SettingsView, mesh_refusal, operator_settings, refuse_in_poll, source_request)
 
 
 def add_to_scene(context, obj):
@@ -21,8 +24,14 @@ def add_to_scene(context, obj):
 
 
 def relief_object(context, request, positions, result, stage):
+    """The relief: a copy of the source's evaluated mesh, its polygons, shading, UV maps,
+    attributes and materials as they are, with the engine's positions for its vertices."""
+    source = bpy.data.objects[request.source_name]
     name = f"{request.source_name}_relief"
-    obj = bpy.data.objects.new(name, bridge.new_mesh(name, positions, request.triangles))
+    mesh = bridge.evaluated_copy(context, source, name, request.corners)
+    bridge.set_relief_positions(mesh, positions)
+    obj = bpy.data.objects.new(name, mesh)
+    bridge.keep_object_look(source, obj)
     add_to_scene(context, obj)
     bridge.write_groups(obj, result["handles"])
     obj["rilievo_stage"] = stage
@@ -36,7 +45,10 @@ class NewReliefOperator(EngineOperator):
     stage = "relief"
 
     def prepare(self, context):
-        return source_request(context, context.active_object, SettingsView(context.scene.rilievo, self))
+        settings = SettingsView(context.scene.rilievo, self)
+        request = source_request(context, context.active_object, settings)
+        settings.record()
+        return request
 
     def apply(self, context, request, result):
         obj = relief_object(context, request, result[self.positions], result, self.stage)
@@ -63,6 +75,17 @@ class RILIEVO_OT_find_handles(NewReliefOperator, bpy.types.Operator):
     stage = "handles"
 
 
+def relief_refusal(obj):
+    """Why Re-solve cannot start on `obj`, or None."""
+    if engine is None or obj is None:
+        return mesh_refusal(obj)
+    if "rilievo_params" not in obj or obj.type != "MESH":
+        return f"'{obj.name}' is not a relief made by Rilievo: make one, or select one"
+    if obj.get("rilievo_source") not in bpy.data.objects:
+        return f"the relief's source object '{obj.get('rilievo_source')}' is gone"
+    return None
+
+
 @operator_settings(RELIEF_SETTINGS)
 class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
     """Solve the relief again from its source with the vertex groups exactly as they are now"""
@@ -73,25 +96,26 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and "rilievo_source" in obj
+        return refuse_in_poll(cls, relief_refusal(context.active_object))
 
     def prepare(self, context):
         relief = context.active_object
-        if relief is None or "rilievo_source" not in relief:
+        if relief is None or "rilievo_params" not in relief:
             raise ValueError("the active object is not a relief made by Rilievo")
         if relief.mode == "EDIT":
             relief.update_from_editmode()
         source = bpy.data.objects.get(relief["rilievo_source"])
         if source is None:
             raise ValueError(f"the relief's source object '{relief['rilievo_source']}' is gone")
-        vertices, triangles = bridge.evaluated_triangles(context, source)
+        vertices, triangles, _ = bridge.evaluated_triangles(context, source)
         if len(vertices) != len(relief.data.vertices):
             raise ValueError(f"'{source.name}' now has {len(vertices)} vertices and the relief "
                              f"{len(relief.data.vertices)}: make the relief again")
         stored = json.loads(relief["rilievo_params"])
-        params = core.engine_params(SettingsView(context.scene.rilievo, self), props.TABLE)
+        settings = SettingsView(context.scene.rilievo, self)
+        params = core.engine_params(settings, props.TABLE)
         params.update(view=stored["view"], up=stored["up"])
+        settings.record()
         request = Request(source, vertices, triangles, params)
         request.handles = bridge.read_groups(relief)
         request.relief_name = relief.name
@@ -115,9 +139,35 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
             bpy.ops.object.mode_set(mode="EDIT")
 
 
+def height_map_image(name, pixels):
+    """The height map as an image datablock: the engine's own 16-bit PNG, read back and packed into
+    the .blend, so Blender keeps its 16 bits (a 16-bit PNG loads as float pixels, value / 65535) and
+    the Image Editor saves it as it is. Non-color data: the heights are not shaded."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, f"{bpy.path.clean_name(name)}.png")
+        engine.write_height_map(path, pixels)
+        image = bpy.data.images.load(path)
+        image.pack()
+    image.name = name
+    image.colorspace_settings.name = "Non-Color"
+    image.filepath_raw = f"//{os.path.basename(path)}"  # where Save writes it: beside the .blend
+    return image
+
+
+def export_path(settings, name, extension):
+    """A path setting made absolute; refused when it does not end in `extension`."""
+    path = getattr(settings, name)
+    if not path:
+        return ""
+    path = bpy.path.abspath(path)
+    if os.path.splitext(path)[1].lower() != extension:
+        raise ValueError(f"'{path}' does not end in {extension}")
+    return path
+
+
 @operator_settings(RELIEF_SETTINGS + PRINT_SETTINGS)
 class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
-    """Make the active mesh's relief ready to print or mill: exact depth and size in mm, fused with a base plate into one closed solid, as a new object (and an STL when a path is set)"""
+    """Make the active mesh's relief ready to print or mill: exact depth and size, fused with a base plate into one closed solid, as a new object, and its 16-bit height map as an image (and an STL or PNG when a path is set)"""
 
     bl_idname = "rilievo.make_printable"
     bl_label = "Make Printable"
@@ -126,26 +176,63 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
     def prepare(self, context):
         settings = SettingsView(context.scene.rilievo, self)
         request = source_request(context, context.active_object, settings)
-        print_params = core.engine_params(settings, props.TABLE, scope="print")
+        scale = core.mm_per_unit(context.scene.unit_settings.scale_length)
+        print_params = core.engine_params(settings, props.TABLE, scope="print", mm_per_unit=scale)
         if not print_params["base_mm"] > 0.0:
-            raise ValueError("a printable solid needs a base plate: set Base above 0 mm")
-        export_path = bpy.path.abspath(settings.export_path) if settings.export_path else ""
+            raise ValueError("a printable solid needs a base plate: set Base above 0")
+        export = export_path(settings, "export_path", ".stl")
+        height_map = export_path(settings, "height_map_path", ".png")
+        settings.record()
         return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
-                            export_path)
+                            scale, export, height_map)
 
     def apply(self, context, request, result):
         name = f"{request.source_name}_printable"
-        obj = bpy.data.objects.new(name, bridge.new_mesh(name, result["solid_vertices"], result["solid_faces"]))
+        solid = result["solid_vertices"] / request.mm_per_unit  # millimetres to scene units
+        obj = bpy.data.objects.new(name, bridge.new_mesh(name, solid, result["solid_faces"]))
         obj.location = context.scene.cursor.location
         add_to_scene(context, obj)
+        image = height_map_image(f"{request.source_name}_height_map", result["height_map"])
+        obj["rilievo_height_map"] = image  # the image's user: it lives as long as the solid
         printed = result["report"]["print"]
         obj["rilievo_source"] = request.source_name
         obj["rilievo_stage"] = "printable"
         obj["rilievo_print"] = core.stored(printed)
         live.store_report(context, obj, result["report"])
-        exported = f", written to {request.export_path}" if request.export_path else ""
+        written = [path for path in (request.export_path, request.height_map_path) if path]
+        exported = f", written to {' and '.join(written)}" if written else ""
         self.report({"INFO"}, f"Rilievo: solid {printed['width_mm']:.1f} × {printed['height_mm']:.1f} × "
-                              f"{printed['depth_mm']:.2f} mm on a {printed['base_mm']:.1f} mm plate{exported}")
+                              f"{printed['depth_mm']:.2f} mm on a {printed['base_mm']:.1f} mm plate, height map "
+                              f"'{image.name}'{exported}")
 
 
-CLASSES = (RILIEVO_OT_make_relief, RILIEVO_OT_find_handles, RILIEVO_OT_resolve, RILIEVO_OT_make_printable)
+class RILIEVO_OT_estimate(bpy.types.Operator):
+    """What a relief of the active mesh would need before it is made: its vertices, faces and parts, the memory and the time (the command line's --dry-run)"""
+
+    bl_idname = "rilievo.estimate"
+    bl_label = "Estimate"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return refuse_in_poll(cls, mesh_refusal(context.active_object))
+
+    def execute(self, context):
+        settings = context.scene.rilievo
+        try:
+            request = source_request(context, context.active_object, settings)
+            dry_run = engine.estimate(request.vertices, request.triangles, **request.params)
+        except ENGINE_ERRORS as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        dry_run["object"] = request.source_name
+        settings.last_estimate = core.stored(dry_run)
+        figures = dict(core.estimate_lines(dry_run))
+        fits = "" if dry_run["estimate"]["fits"] else ": more than this machine has free"
+        self.report({"INFO"}, f"Rilievo: {figures['Vertices']} vertices, {figures['Memory']}, "
+                              f"{figures['Time']}{fits}")
+        return {"FINISHED"}
+
+
+CLASSES = (RILIEVO_OT_make_relief, RILIEVO_OT_find_handles, RILIEVO_OT_resolve, RILIEVO_OT_make_printable,
+           RILIEVO_OT_estimate)

@@ -1,6 +1,8 @@
 """The scene's Rilievo settings: every parameter the engine's table offers artists
 (engine.parameters()) as a property, beside the add-on's own (where the view comes from, Live,
-the export path, the last run's figures)."""
+the export paths, the last run's figures). The table's lengths (its millimetres and input units)
+are lengths in the scene's unit system, as Blender holds them: in scene units, one being
+unit_settings.scale_length metres; the operators convert them to the engine's millimetres."""
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
@@ -15,7 +17,9 @@ def describe(parameter):
     """The tooltip: the help, the paper's symbol and the unit."""
     text = parameter["help"][:1].upper() + parameter["help"][1:]
     details = [f"paper: {parameter['symbol']}"] if parameter["symbol"] else []
-    if parameter["unit"]:
+    if core.is_length(parameter):
+        details.append("a length in the scene's units")
+    elif parameter["unit"]:
         details.append(parameter["unit"])
     if core.zero_means_unset(parameter):
         details.append(f"0: {parameter['unset']}")
@@ -47,9 +51,14 @@ def parameter_property(parameter, update=None, default=None):
         bounds["max"] = highest
     if kind == "integer":
         return IntProperty(default=int(start or 0), **{key: int(value) for key, value in bounds.items()}, **common)
-    if parameter["unit"] == "input units":
+    start = float(start or 0.0)
+    if core.is_length(parameter):
         common["unit"] = "LENGTH"
-    return FloatProperty(default=float(start or 0.0), **bounds, **common)
+        common["precision"] = 4
+    if parameter["unit"] == "mm":  # held in scene units: the table's millimetres are metres / 1000 at scale 1
+        start /= 1000.0
+        bounds = {key: value / 1000.0 for key, value in bounds.items()}
+    return FloatProperty(default=start, **bounds, **common)
 
 
 def auto_property(parameter, update=None):
@@ -84,7 +93,12 @@ def settings_annotations():
         "export_path": StringProperty(
             name="Export STL", description="Make Printable also writes the solid here as binary STL (empty: do not "
             "export)", default="", subtype="FILE_PATH"),
+        "height_map_path": StringProperty(
+            name="Export height map", description="Make Printable also writes the height map here as a 16-bit "
+            "grayscale PNG, for CNC software (empty: the image datablock only)", default="", subtype="FILE_PATH"),
         "last_summary": StringProperty(name="Last run", description="Figures of the last relief (JSON)", default=""),
+        "last_estimate": StringProperty(name="Estimate", description="The dry run of the active mesh (JSON), made "
+                                        "by Estimate", default=""),
     }
     for parameter in TABLE:
         if not parameter["for_artists"]:
@@ -102,3 +116,47 @@ class RilievoSettings(bpy.types.PropertyGroup):
 
 
 CLASSES = (RilievoSettings,)
+
+
+# How the panel and the redo panel draw the table: each group has a sub-panel (the parameters
+# marked advanced, and any group without one, go to Advanced), and a parameter listed here is
+# greyed out while the switch it depends on is off.
+GROUP_TITLES = {"view": "View", "shape": "Shape", "handles": "Handles", "parts": "Parts", "make": "Make",
+                "solve": "Solve", "output": "Output"}
+PANEL_GROUPS = ("view", "shape", "handles", "parts", "make")
+ENABLED_BY = {"epsilon": "connect"}
+
+
+def drawn_in(parameter):
+    """The group whose sub-panel draws a parameter, or "advanced"."""
+    if parameter["advanced"] or parameter["group"] not in PANEL_GROUPS:
+        return "advanced"
+    return parameter["group"]
+
+
+def panel_parameters(panel, names=None):
+    """The parameters the artist sees in `panel` (a group of PANEL_GROUPS, or "advanced"), in the
+    table's order; only those among `names` (property names) when given."""
+    return [parameter for parameter in TABLE
+            if parameter["for_artists"] and drawn_in(parameter) == panel
+            and (names is None or parameter["property"] in names)]
+
+
+def draw_parameter(layout, data, parameter):
+    """One parameter as the artist sets it: its Auto switch first where it has one, the value
+    greyed out while that (or the switch it depends on) leaves it unused."""
+    column = layout.column()
+    enabler = ENABLED_BY.get(parameter["name"])
+    if enabler and hasattr(data, enabler):
+        column.active = bool(getattr(data, enabler))
+    switch = core.auto_switch(parameter)
+    if switch and hasattr(data, switch):
+        column.prop(data, switch, text=f"Auto {parameter['label'].lower()}")
+        column = column.column()
+        column.active = not getattr(data, switch)
+    column.prop(data, parameter["property"])
+
+
+def draw_parameters(layout, data, panel, names=None):
+    for parameter in panel_parameters(panel, names):
+        draw_parameter(layout, data, parameter)

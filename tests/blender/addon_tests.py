@@ -101,8 +101,8 @@ def expect_refused(operator, message_part, **kwargs):
     before = set(bpy.data.objects.keys())
     try:
         result = operator(**kwargs)
-    except RuntimeError as error:  # an operator that reports an error raises in scripts
-        assert message_part in str(error), f"unexpected message: {error}"
+    except RuntimeError as error:  # an operator that reports an error, or whose poll refuses, raises in scripts
+        assert message_part.lower() in str(error).lower(), f"unexpected message: {error}"
     else:
         raise AssertionError(f"expected a refusal, got {result}")
     assert set(bpy.data.objects.keys()) == before, "a refused operator changed the scene"
@@ -147,6 +147,184 @@ for sample, name in (("suzanne.blend", "Suzanne"), ("figure.blend", "Figure")):
         assert plane_deviation(relief, expected) < 1e-5, "an edited attaching point is off the plane"
         report = json.loads(relief["rilievo_report"])
         assert report["input"]["vertices"] == len(relief.data.vertices)
+
+
+def dressed_suzanne(args):
+    """Suzanne as an artist hands her over: a Subdivision modifier, UV maps, a color attribute, two
+    materials on alternate faces, flat and smooth faces, sharp edges, custom properties."""
+    source = open_sample(args, "suzanne.blend", "Suzanne")
+    mesh = source.data
+    if not mesh.uv_layers:
+        mesh.uv_layers.new(name="UVMap")
+    mesh.uv_layers.new(name="Decals")
+    colors = mesh.color_attributes.new(name="Paint", type="FLOAT_COLOR", domain="POINT")
+    colors.data.foreach_set("color", np.random.default_rng(1).random(len(mesh.vertices) * 4).astype(np.float32))
+    for name in ("Skin", "Eyes"):
+        mesh.materials.append(bpy.data.materials.new(name))
+    mesh.polygons.foreach_set("material_index", (np.arange(len(mesh.polygons)) % 2).astype(np.int32))
+    mesh.polygons.foreach_set("use_smooth", np.arange(len(mesh.polygons)) % 3 != 0)
+    mesh.edges.foreach_set("use_edge_sharp", np.arange(len(mesh.edges)) % 7 == 0)
+    mesh["artist_note"] = "keep me"
+    source["turntable"] = 3
+    source.modifiers.new("Subdivision", "SUBSURF").levels = 1
+    mesh.update()
+    bpy.context.view_layer.update()
+    return source
+
+
+def polygon_data(mesh):
+    """What an artist set on the faces: corner vertices, corner counts, smooth flags, materials."""
+    def read(collection, name, count, dtype):
+        values = np.empty(count, dtype=dtype)
+        collection.foreach_get(name, values)
+        return values
+    return {"corners": read(mesh.loops, "vertex_index", len(mesh.loops), np.int32),
+            "sizes": read(mesh.polygons, "loop_total", len(mesh.polygons), np.int32),
+            "smooth": read(mesh.polygons, "use_smooth", len(mesh.polygons), bool),
+            "materials": read(mesh.polygons, "material_index", len(mesh.polygons), np.int32),
+            "sharp": read(mesh.edges, "use_edge_sharp", len(mesh.edges), bool)}
+
+
+@check("the relief is the source's evaluated mesh: its quads, smooth flags, sharp edges, UVs, colors, materials, properties")
+def _(args):
+    source = dressed_suzanne(args)
+    assert bpy.ops.rilievo.make_relief() == {"FINISHED"}
+    relief = bpy.data.objects["Suzanne_relief"]
+    evaluated = source.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    expected, got = polygon_data(evaluated), polygon_data(relief.data)
+    assert len(relief.data.polygons) == len(evaluated.polygons) > len(source.data.polygons), "not the evaluated mesh"
+    assert np.all(got["sizes"] == 4), "the subdivided Suzanne is all quads: the relief must be too"
+    for name in expected:
+        assert np.array_equal(expected[name], got[name]), f"{name} differ from the evaluated source's"
+    assert got["smooth"].any() and not got["smooth"].all() and got["sharp"].any()
+    assert [uv.name for uv in relief.data.uv_layers] == [uv.name for uv in evaluated.uv_layers] == ["UVMap", "Decals"]
+    for layer in evaluated.uv_layers:
+        uv, want = np.empty(len(relief.data.loops) * 2), np.empty(len(evaluated.loops) * 2)
+        relief.data.uv_layers[layer.name].data.foreach_get("uv", uv)
+        layer.data.foreach_get("uv", want)
+        assert np.allclose(uv, want), f"the UV map {layer.name} differs"
+    assert "Paint" in relief.data.color_attributes
+    assert [m.name for m in relief.data.materials] == ["Skin", "Eyes"]
+    assert relief.data["artist_note"] == "keep me" and relief["turntable"] == 3
+    assert {g.name for g in relief.vertex_groups} >= {"rilievo_back", "rilievo_attach", "rilievo_connect"}
+    assert not relief.modifiers, "the modifiers are applied in the relief, not carried again"
+    # The positions are the engine's: the same vertices the engine was given, moved.
+    report = json.loads(relief["rilievo_report"])
+    assert report["input"]["vertices"] == len(relief.data.vertices) == len(evaluated.vertices)
+    assert not np.allclose(world_vertices(relief), world_vertices(source.evaluated_get(bpy.context.evaluated_depsgraph_get())))
+
+
+@check("every operator's poll refuses without a mesh, and says why")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    operators = (bpy.ops.rilievo.make_relief, bpy.ops.rilievo.find_handles, bpy.ops.rilievo.resolve,
+                 bpy.ops.rilievo.make_printable, bpy.ops.rilievo.estimate)
+    for active, reason in ((None, "no active object"), (bpy.data.objects["Camera"], "not a mesh")):
+        bpy.context.view_layer.objects.active = active
+        for operator in operators:
+            assert not operator.poll(), f"{operator.idname()} can start on {active}"
+            relief_only = operator.idname() == "RILIEVO_OT_resolve" and active is not None
+            expect_refused(operator, "is not a relief made by Rilievo" if relief_only else reason)
+    bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+    assert all(operator.poll() for operator in operators if operator.idname() != "RILIEVO_OT_resolve")
+    expect_refused(bpy.ops.rilievo.resolve, "not a relief made by Rilievo")
+    # In the Object menu, where F3 search finds them.
+    ui = addon("ui")
+    assert ui.object_menu_entry in bpy.types.VIEW3D_MT_object._dyn_ui_initialize()
+    for operator in operators:
+        assert bpy.types.Operator.bl_rna_get_subclass_py(f"RILIEVO_OT_{operator.idname().split('_OT_')[1]}").__doc__
+
+
+@check("the redo panel shows the values a run used: the scene's, with what was passed on top")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    settings = bpy.context.scene.rilievo
+    settings.alpha, settings.t, settings.beta_auto, settings.beta = 0.3, 0.6, False, 2.5
+    # As a click runs it (undo on): Blender keeps the operator for its redo panel.
+    assert bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True, theta=20.0) == {"FINISHED"}
+    used = bpy.context.window_manager.operators[-1]
+    assert used.bl_idname == "RILIEVO_OT_make_relief"
+    assert abs(used.properties.alpha - 0.3) < 1e-6 and abs(used.properties.t - 0.6) < 1e-6
+    assert abs(used.properties.theta - 20.0) < 1e-6 and not used.properties.beta_auto
+    assert abs(used.properties.beta - 2.5) < 1e-6
+    params = json.loads(bpy.data.objects["Suzanne_relief"]["rilievo_params"])
+    assert abs(params["beta"] - 2.5) < 1e-6 and abs(params["theta"] - 20.0) < 1e-6
+    # A script's negative β means auto: the redo panel shows the switch on, the run leaves β to the engine.
+    bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+    assert bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True, beta=-1.0) == {"FINISHED"}
+    used = bpy.context.window_manager.operators[-1]
+    assert used.properties.beta_auto and used.properties.beta > 0.0
+    assert json.loads(bpy.data.objects["Suzanne_relief.001"]["rilievo_params"])["beta"] is None
+
+
+def solid_size_mm(obj):
+    """The solid's width, height and depth in millimetres, in Blender's own measure (its world
+    dimensions at the scene's unit scale)."""
+    scale = bpy.context.scene.unit_settings.scale_length
+    return np.array(obj.dimensions) * scale * 1000.0
+
+
+def png_bit_depth(path):
+    with open(path, "rb") as png:
+        header = png.read(26)
+    assert header[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return header[24]
+
+
+for scale in (1.0, 0.001):
+    @check(f"a 120 mm plate measures 120 mm at scale_length {scale}, and its height map is an image: white peak, black plane")
+    def _(args, scale=scale):
+        open_sample(args, "suzanne.blend", "Suzanne")
+        bpy.context.scene.unit_settings.scale_length = scale
+        mm = 0.001 / scale  # scene units in a millimetre
+        png = os.path.join(tempfile.mkdtemp(), "suzanne.png")
+        assert bpy.ops.rilievo.make_printable(width_mm=110.0 * mm, margin_mm=5.0 * mm, depth_mm=8.0 * mm,
+                                              base_mm=2.0 * mm, dpi=50.0, height_map_path=png) == {"FINISHED"}
+        solid = bpy.data.objects["Suzanne_printable"]
+        width, _, depth = solid_size_mm(solid)
+        assert abs(width - 120.0) < 0.12, f"the plate measures {width:.3f} mm"
+        assert abs(depth - 10.0) < 0.01, f"relief and base measure {depth:.3f} mm"
+        image = bpy.data.images["Suzanne_height_map"]
+        assert solid["rilievo_height_map"] == image and image.packed_file is not None
+        columns, rows = image.size
+        assert abs(columns - 120.0 / 25.4 * 50.0) <= 2, f"{columns} columns for 120 mm at 50 dpi"
+        pixels = np.empty(columns * rows * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+        gray = pixels.reshape(rows, columns, 4)[..., 0]
+        assert gray.max() == 1.0, f"the peak is {gray.max()}, not full white"
+        assert np.all(gray[:, :3] == 0.0) and np.all(gray[:3, :] == 0.0), "the margin, on the plane, is not black"
+        assert png_bit_depth(png) == 16, "the PNG beside it is not 16-bit"
+
+
+@check("Live: a kept solver says what it holds, and goes when its relief is deleted or a file loads")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    live = addon("live")
+    bpy.context.scene.rilievo.live = True
+    for _ in range(2):
+        bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+        assert bpy.ops.rilievo.make_relief() == {"FINISHED"}
+    first, second = bpy.data.objects["Suzanne_relief"], bpy.data.objects["Suzanne_relief.001"]
+    assert set(live.LIVE_SOLVERS) == {first["rilievo_solver"], second["rilievo_solver"]}
+    held = live.LIVE_SOLVERS[first["rilievo_solver"]].memory_bytes
+    assert 20 * 3 * 8 * len(first.data.vertices) < held < 1e9, f"a kept solver holds {held} bytes"
+    token = second["rilievo_solver"]
+    bpy.data.objects.remove(second)
+    bpy.context.view_layer.update()  # the depsgraph update that follows a deletion
+    assert set(live.LIVE_SOLVERS) == {first["rilievo_solver"]}, f"the deleted relief's solver {token} stayed"
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(args.samples, "suzanne.blend"))
+    assert not live.LIVE_SOLVERS, "a loaded file kept the solvers"
+
+
+@check("estimate: the dry run of the active mesh, for the panel")
+def _(args):
+    source = dressed_suzanne(args)
+    assert bpy.ops.rilievo.estimate() == {"FINISHED"}
+    dry_run = json.loads(bpy.context.scene.rilievo.last_estimate)
+    evaluated = source.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    assert dry_run["object"] == "Suzanne" and dry_run["input"]["vertices"] == len(evaluated.vertices)
+    assert dry_run["estimate"]["peak_bytes"] > 0 and dry_run["estimate"]["seconds"] > 0 and dry_run["estimate"]["fits"]
+    assert not bpy.data.objects.get("Suzanne_relief"), "an estimate adds nothing"
 
 
 @check("find handles writes the groups on the model at its initial location")
@@ -229,13 +407,14 @@ def print3d_toolbox_counts(obj):
 def _(args):
     open_sample(args, "suzanne.blend", "Suzanne")
     stl = os.path.join(tempfile.mkdtemp(), "suzanne.stl")
-    assert bpy.ops.rilievo.make_printable(width_mm=80.0, depth_mm=10.0, base_mm=3.0, margin_mm=4.0, dpi=40.0,
-                                          export_path=stl) == {"FINISHED"}
+    mm = 0.001  # the lengths are in scene units: a metre each at the default scale
+    assert bpy.ops.rilievo.make_printable(width_mm=80.0 * mm, depth_mm=10.0 * mm, base_mm=3.0 * mm, margin_mm=4.0 * mm,
+                                          dpi=40.0, export_path=stl) == {"FINISHED"}
     solid = bpy.data.objects["Suzanne_printable"]
     co = np.empty(len(solid.data.vertices) * 3)
     solid.data.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
-    assert abs(co[:, 2].min() + 3.0) < 1e-5 and np.all((co[:, 2] > -1e-5) | (np.abs(co[:, 2] + 3.0) < 1e-5)), "back not flat"
+    co = co.reshape(-1, 3) / mm
+    assert abs(co[:, 2].min() + 3.0) < 1e-3 and np.all((co[:, 2] > -1e-3) | (np.abs(co[:, 2] + 3.0) < 1e-3)), "back not flat"
     assert abs(co[:, 2].max() - 10.0) < 0.01, f"depth {co[:, 2].max()}"
     assert abs(np.ptp(co[:, 0]) - 88.0) < 0.088, f"width {np.ptp(co[:, 0])}"
     import bmesh
@@ -255,10 +434,15 @@ def _(args):
 @check("make printable without a base, or exporting where it cannot write: refused, nothing made")
 def _(args):
     open_sample(args, "suzanne.blend", "Suzanne")
+    images = set(bpy.data.images.keys())
     expect_refused(bpy.ops.rilievo.make_printable, "base plate", base_mm=0.0)
-    expect_refused(bpy.ops.rilievo.make_printable, "cannot", base_mm=2.0, dpi=20.0,
+    expect_refused(bpy.ops.rilievo.make_printable, "cannot", base_mm=0.002, dpi=20.0,
                    export_path="/nonexistent-folder/suzanne.stl")
-    expect_refused(bpy.ops.rilievo.make_printable, "more than the model's own depth", depth_mm=1e6, dpi=20.0)
+    expect_refused(bpy.ops.rilievo.make_printable, "cannot", base_mm=0.002, dpi=20.0,
+                   height_map_path="/nonexistent-folder/suzanne.png")
+    expect_refused(bpy.ops.rilievo.make_printable, "does not end in .png", height_map_path="/tmp/suzanne.stl")
+    expect_refused(bpy.ops.rilievo.make_printable, "more than the model's own depth", depth_mm=1e3, dpi=20.0)
+    assert set(bpy.data.images.keys()) == images, "a refused Make Printable left an image behind"
 
 
 @check("no active object: a clear report and no new object")

@@ -1,0 +1,111 @@
+"""The add-on's bpy-free helpers (addon/rilievo/core.py) against the real engine: the stages a run
+reports are the ones its progress expects, the share done only grows and ends below 1 until the
+run is done, and the table's millimetres are scene units converted at the scene's scale.
+
+RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python
+"""
+import importlib.util
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from test_module import _rilievo, bumps
+
+ADDON = os.environ.get("RILIEVO_MODULE_DIR") or os.path.join(os.path.dirname(__file__), "..", "..", "addon", "rilievo")
+spec = importlib.util.spec_from_file_location("rilievo_addon_core", os.path.join(ADDON, "core.py"))
+core = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(core)  # core.py imports no bpy: it loads without Blender
+
+
+def heard_stages(run):
+    events = []
+    run(lambda stage, seconds: events.append((stage, seconds)))
+    starts = [stage for stage, seconds in events if seconds is None]
+    assert starts == [stage for stage, seconds in events if seconds is not None], "each stage starts and ends"
+    return starts, events
+
+
+@pytest.mark.parametrize("method", ["paper", "compress"])
+def test_a_first_run_reports_the_stages_its_progress_expects(method):
+    vertices, faces = bumps(16)
+    starts, _ = heard_stages(lambda progress: _rilievo.make_relief(vertices, faces, method=method, progress=progress))
+    assert starts == core.expected_stages(solves=method != "compress")
+
+
+def test_a_run_with_given_handles_and_a_resolve_report_theirs():
+    vertices, faces = bumps(16)
+    handles = {name: ids.tolist() for name, ids in _rilievo.make_relief(vertices, faces)["handles"].items()}
+    starts, _ = heard_stages(lambda progress: _rilievo.make_relief(vertices, faces, handles, progress=progress))
+    assert starts == core.expected_stages(handles_given=True)
+    solver = _rilievo.ReliefSolver(vertices, faces)
+    starts, _ = heard_stages(lambda progress: solver.resolve_handles(handles, progress=progress))
+    assert starts == core.expected_stages(first_run=False, handles_given=True)
+
+
+def test_make_printable_reports_the_plate_last():
+    vertices, faces = bumps(16)
+    starts, _ = heard_stages(lambda progress: _rilievo.make_printable(
+        vertices, faces, width_mm=30.0, base_mm=2.0, dpi=50.0, progress=progress))
+    # Its depth fit may solve again: the stages repeat, and the progress counts each once.
+    expected = core.expected_stages(printing=True)
+    assert starts[:len(expected) - 1] == expected[:-1] and starts[-1] == "plate"
+    assert set(starts) == set(expected)
+
+
+def test_the_share_done_follows_the_stages_and_only_grows():
+    vertices, faces = bumps(16)
+    _, events = heard_stages(lambda progress: _rilievo.make_relief(vertices, faces, progress=progress))
+    progress = core.StageProgress(core.expected_stages(), expected_seconds=1e6)  # no creeping within a stage
+    shares = [progress.share(0.0)]
+    for when, (stage, seconds) in enumerate(events, start=1):
+        progress.heard(stage, seconds, float(when))
+        shares.append(progress.share(when + 0.5))
+        if seconds is None:
+            assert progress.text(when + 0.5).startswith(core.stage_label(stage))
+    assert shares[0] == 0.0 and all(b >= a for a, b in zip(shares, shares[1:]))
+    assert 0.95 < shares[-1] < 1.0, "every stage ended: all but the last hundredth"
+    solve_start = next(i for i, (stage, seconds) in enumerate(events, start=1) if stage == "solve" and seconds is None)
+    assert shares[solve_start] < 0.25 < shares[solve_start + 1], "the solve is most of a first run"
+
+
+def test_a_long_stage_creeps_but_never_claims_its_end():
+    progress = core.StageProgress(core.expected_stages(), expected_seconds=10.0)
+    for stage in ("frame", "locate", "back_handles", "attach", "connect", "targets", "enhance"):
+        progress.heard(stage, None, 0.0)
+        progress.heard(stage, 0.1, 0.0)
+    progress.heard("solve", None, 0.0)
+    at_start = progress.share(0.0)
+    later = progress.share(1000.0)  # far longer than the estimate
+    weights = {stage: core.STAGES[stage][1] for stage in core.expected_stages()}
+    assert later - at_start == pytest.approx(0.9 * weights["solve"] / sum(weights.values()))
+    assert progress.text(1000.0).startswith("Solving")
+
+
+def test_millimetres_are_scene_units_at_the_scene_scale():
+    width = next(p for p in _rilievo.parameters() if p["name"] == "width_mm")
+    epsilon = next(p for p in _rilievo.parameters() if p["name"] == "epsilon")
+    assert core.is_length(width) and core.is_length(epsilon)
+
+    class Settings:
+        width_mm = 0.12  # scene units: 120 mm at a scale of 1 (one unit, one metre)
+        epsilon = 0.5
+        epsilon_auto = False
+
+    assert core.engine_value(width, Settings(), core.mm_per_unit(1.0)) == pytest.approx(120.0)
+    Settings.width_mm = 120.0  # at a scale of 0.001, one unit is a millimetre
+    assert core.engine_value(width, Settings(), core.mm_per_unit(0.001)) == pytest.approx(120.0)
+    assert core.engine_value(epsilon, Settings(), core.mm_per_unit(0.001)) == 0.5, "input units stay the model's"
+
+
+def test_the_estimate_lines_read_the_dry_run():
+    vertices, faces = bumps(20)
+    lines = dict(core.estimate_lines(_rilievo.estimate(vertices, faces)))
+    assert lines["Vertices"] == f"{len(vertices):,}" and lines["Parts"] == "2"  # its top and its back are not joined
+    assert lines["Memory"].endswith(("MB", "GB")) and lines["Time"].startswith("about ")
+    assert set(dict(core.estimate_lines(_rilievo.estimate(vertices, faces, inspect=False)))) == {"Memory", "Time"}
+
+
+if __name__ == "__main__":
+    sys.exit(pytest.main([__file__, "-q"]))
