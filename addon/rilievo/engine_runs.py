@@ -226,13 +226,12 @@ def source_request(context, obj, settings):
 
 def draw_settings(layout, operator, names):
     """The redo panel: an operator's settings under the panel's sub-panel titles."""
-    layout.use_property_split = True
     layout.use_property_decorate = False
     if "view_source" in names:
         column = layout.column()
-        column.prop(operator, "view_source")
+        column.prop(operator, "view_source", text="")
         if operator.view_source == "AXIS":
-            column.prop(operator, "axis")
+            column.prop(operator, "axis", text="")
     for panel in props.PANEL_GROUPS + ("advanced",):
         paths = [name for name in ("export_path", "height_map_path") if name in names] if panel == "make" else []
         if not props.panel_parameters(panel, names) and not paths:

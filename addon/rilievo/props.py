@@ -143,18 +143,27 @@ def panel_parameters(panel, names=None):
 
 
 def draw_parameter(layout, data, parameter):
-    """One parameter as the artist sets it: its Auto switch first where it has one, the value
-    greyed out while that (or the switch it depends on) leaves it unused."""
-    column = layout.column()
+    """One parameter as the artist sets it, fit for a narrow sidebar: a number with its name inside
+    the field and, where it has one, its Auto switch beside it (the number greyed out while that, or
+    the switch it depends on, leaves it unused); a choice after its name."""
+    row = layout.row(align=True)
     enabler = ENABLED_BY.get(parameter["name"])
     if enabler and hasattr(data, enabler):
-        column.active = bool(getattr(data, enabler))
+        row.active = bool(getattr(data, enabler))
+    if parameter["kind"] == "choice":
+        split = row.split(factor=0.4)
+        split.label(text=parameter["label"])
+        split.prop(data, parameter["property"], text="")
+        return
     switch = core.auto_switch(parameter)
-    if switch and hasattr(data, switch):
-        column.prop(data, switch, text=f"Auto {parameter['label'].lower()}")
-        column = column.column()
-        column.active = not getattr(data, switch)
-    column.prop(data, parameter["property"])
+    if not (switch and hasattr(data, switch)):
+        row.prop(data, parameter["property"])
+        return
+    split = row.split(factor=0.72, align=True)
+    value = split.row(align=True)
+    value.active = row.active and not getattr(data, switch)
+    value.prop(data, parameter["property"])
+    split.prop(data, switch, text="Auto", toggle=True)
 
 
 def draw_parameters(layout, data, panel, names=None):

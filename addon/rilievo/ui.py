@@ -17,7 +17,6 @@ class RilievoPanel:
 
     def settings_layout(self, context):
         layout = self.layout
-        layout.use_property_split = True
         layout.use_property_decorate = False
         return layout, context.scene.rilievo
 
@@ -59,7 +58,7 @@ class VIEW3D_PT_rilievo(RilievoPanel, bpy.types.Panel):
         column.scale_y = 1.2
         column.operator("rilievo.make_relief", icon="MOD_DISPLACE")
         column.operator("rilievo.find_handles", icon="VERTEXSEL")
-        column.operator("rilievo.resolve", icon="FILE_REFRESH")
+        column.operator("rilievo.resolve", text="Re-solve", icon="FILE_REFRESH")
         layout.prop(settings, "live")
 
 
@@ -69,9 +68,9 @@ class VIEW3D_PT_rilievo_view(RilievoPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout, settings = self.settings_layout(context)
-        layout.prop(settings, "view_source")
+        layout.prop(settings, "view_source", text="")
         if settings.view_source == "AXIS":
-            layout.prop(settings, "axis")
+            layout.prop(settings, "axis", text="")
         props.draw_parameters(layout, settings, "view")
 
 
@@ -96,8 +95,10 @@ class VIEW3D_PT_rilievo_make(RilievoPanel, bpy.types.Panel):
         layout, settings = self.settings_layout(context)
         column = layout.column()
         props.draw_parameters(column, settings, "make")
+        column.separator()
+        column.label(text="Also write (optional)")
         column.prop(settings, "export_path", text="STL")
-        column.prop(settings, "height_map_path", text="Height map")
+        column.prop(settings, "height_map_path", text="PNG")
         layout.operator("rilievo.make_printable", icon="EXPORT")
 
 

@@ -1,5 +1,7 @@
 """Blender with a window (under Xvfb): the Rilievo tab open, a relief made from the panel's
-operator the way a click runs it (invoked, modal, in a worker thread), and a screenshot.
+operator the way a click runs it (invoked, modal, in a worker thread), and screenshots: the panel
+with its sub-panels after the run (SCREENSHOT), and a run in progress showing its stage
+(SCREENSHOT with _progress before .png).
 
 xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate SAMPLE --python gui_test.py -- --zip ZIP --screenshot PNG
 """
@@ -15,6 +17,7 @@ args = argparse.ArgumentParser()
 args.add_argument("--zip", required=True)
 args.add_argument("--screenshot", required=True)
 args = args.parse_args(sys.argv[sys.argv.index("--") + 1:])
+PROGRESS_SCREENSHOT = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_progress.png"
 state = {"started": None, "failures": [], "passes": 0}
 
 
@@ -64,6 +67,15 @@ def start():
             original_draw(self, context)
 
         panel.draw = draw
+        ui = sys.modules["rilievo.ui"]
+        original_progress = ui.draw_progress
+
+        def draw_progress(layout, job):
+            state.setdefault("progress_drawn", []).append(
+                (time.monotonic(), "stopping" if job.stopped_at else job.progress.text(time.monotonic())))
+            original_progress(layout, job)
+
+        ui.draw_progress = draw_progress
         source = bpy.data.objects["Suzanne"]
         bpy.context.view_layer.objects.active = source
         source.select_set(True)
@@ -109,20 +121,111 @@ def wait_for_relief():
         fail("the panel has no figures to show")
     else:
         passed("the relief made from the panel, modal, with its groups and figures")
-    # Let the panel draw its results before the picture is taken.
-    bpy.app.timers.register(screenshot, first_interval=1.0)
+    # The redo panel of the run, opened as a click on its header opens it.
+    operator = bpy.types.RILIEVO_OT_make_relief
+    original_draw = operator.draw
+
+    def draw(self, context):
+        state["redo_values"] = (self.alpha, self.t, self.beta_auto)
+        original_draw(self, context)
+
+    operator.draw = draw
+    window, area, _ = view3d()
+    hud = next((r for r in area.regions if r.type == "HUD"), None)
+    if hud is None or hud.height < 10:
+        fail("no redo panel after the run")
+    else:
+        x, y = hud.x + 40, hud.y + hud.height - 12
+        window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        for value in ("PRESS", "RELEASE"):
+            window.event_simulate(type="LEFTMOUSE", value=value, x=x, y=y)
+    # Let the panels draw before the pictures are taken.
+    bpy.app.timers.register(redo_panel_drawn, first_interval=1.0)
     return None
 
 
+def redo_panel_drawn():
+    settings = bpy.context.scene.rilievo
+    used = state.get("redo_values")
+    if used is None:
+        fail("the redo panel was not drawn")
+    elif abs(used[0] - settings.alpha) > 1e-6 or abs(used[1] - settings.t) > 1e-6 or used[2] != settings.beta_auto:
+        fail(f"the redo panel shows {used}, not the scene's values the run used")
+    else:
+        redo = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_redo.png"
+        if take_screenshot(redo):
+            passed(f"the redo panel shows the values the run used: {redo}")
+        else:
+            fail("no screenshot of the redo panel")
+    bpy.app.timers.register(screenshot, first_interval=0.2)
+    return None
+
+
+def take_screenshot(path):
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screenshot(filepath=path)
+    return os.path.exists(path) and os.path.getsize(path) > 10000
+
+
 def screenshot():
+    """The viewport made full-screen (Ctrl+Space), so the sidebar has the window's height for the
+    panel and its sub-panels, then back."""
     try:
         window, area, region = view3d()
         with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.screen.screenshot(filepath=os.path.abspath(args.screenshot))
-        if not os.path.exists(args.screenshot) or os.path.getsize(args.screenshot) < 10000:
+            bpy.ops.screen.screen_full_area()
+        bpy.app.timers.register(screenshot_full_area, first_interval=1.0)
+    except Exception:
+        traceback.print_exc()
+        fail("making the viewport full-screen")
+        finish()
+
+
+def screenshot_full_area():
+    try:
+        if not take_screenshot(os.path.abspath(args.screenshot)):
             fail("no screenshot written")
         else:
             passed(f"screenshot {args.screenshot}")
+        # The lower sub-panels (Last Relief, Advanced), the sidebar scrolled as a wheel scrolls it.
+        window, area, _ = view3d()
+        sidebar = next(r for r in area.regions if r.type == "UI")
+        x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+        window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+        for _ in range(25):
+            window.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+        bpy.app.timers.register(screenshot_scrolled, first_interval=1.0)
+    except Exception:
+        traceback.print_exc()
+        fail("taking the screenshot")
+        finish()
+
+
+def screenshot_scrolled():
+    try:
+        lower = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_lower.png"
+        if not take_screenshot(lower):
+            fail("no screenshot of the lower sub-panels")
+        else:
+            passed(f"screenshot of the lower sub-panels {lower}")
+        window, area, region = view3d()
+        sidebar = next(r for r in area.regions if r.type == "UI")
+        x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+        for _ in range(25):  # back to the top, where a run shows its progress
+            window.event_simulate(type="WHEELUPMOUSE", value="PRESS", x=x, y=y)
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            bpy.ops.screen.screen_full_area()
+        bpy.app.timers.register(after_screenshot, first_interval=0.5)
+    except Exception:
+        traceback.print_exc()
+        fail("taking the screenshot")
+        finish()
+
+
+def after_screenshot():
+    try:
+        window, area, region = view3d()
         # One undo step removes the relief and nothing else.
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.ed.undo()
@@ -134,7 +237,7 @@ def screenshot():
         move_live_slider(window, area, region)
     except Exception:
         traceback.print_exc()
-        fail("taking the screenshot")
+        fail("undoing the first relief")
         finish()
 
 
@@ -173,6 +276,18 @@ def live_quality_measured():
         fail(f"the quality figures came {waited:.2f} s after the slider moved, before it rested")
     else:
         passed(f"Live: the relief at once, its quality figures {waited:.1f} s later (mNA {figures['mna']:.1f}°)")
+    # Undoing the relief lets its solver go.
+    if not live.LIVE_SOLVERS:
+        fail("Live kept no solver for its relief")
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.ed.undo()
+    if any("rilievo_solver" in obj for obj in bpy.data.objects):
+        fail("undo did not take back the Live relief")
+    elif live.LIVE_SOLVERS:
+        fail(f"the undone relief's solver stayed in memory: {list(live.LIVE_SOLVERS)}")
+    else:
+        passed("undo takes back the Live relief and lets its solver go")
     bpy.context.scene.rilievo.live = False
     bpy.app.timers.register(run_ended_early("escape"), first_interval=0.1, persistent=True)  # one reloads the file
     return None
@@ -225,6 +340,26 @@ def run_ended_early(how):
                 if time.monotonic() - step["started"] > 30:
                     fail(f"{how}: the engine never started a stage")
                     return next_test()
+                return 0.05
+            if how == "escape" and not step.get("progress_checked"):
+                # The panel and the status bar show the stage running and its share: once the
+                # panel has drawn during the solve (the window redraws when the main thread gets
+                # to it), a picture of it.
+                now = time.monotonic()
+                if job.stage != "solve" and now - step["started"] < 30:
+                    return 0.05
+                step.setdefault("solving_since", now)
+                shown = [text for when, text in state.get("progress_drawn", []) if when > step["solving_since"]]
+                if not shown and now - step["solving_since"] < 10 and not job.done:
+                    return 0.05
+                step["progress_checked"] = True
+                label = ui_stage_label("solve")
+                if not shown or not shown[-1].startswith(label) or not 0 < int(shown[-1].split()[-2]) < 100:
+                    fail(f"during the solve the panel showed {shown}, not {label!r} and its share")
+                elif not take_screenshot(PROGRESS_SCREENSHOT):
+                    fail("no screenshot of the run in progress")
+                else:
+                    passed(f"the panel shows the run's stage ({shown[-1]!r}): {PROGRESS_SCREENSHOT}")
                 return 0.05
             step["job"] = job
             step["ended_at"] = time.monotonic()
@@ -293,6 +428,11 @@ def check_early_end(how, job, step):
         stages = [stage for stage, seconds, _ in job.events if seconds is not None]
         outcome = "ran to its end, its relief added" if how == "undo" else "nothing added"
         passed(f"a run ended early by {how}: {len(stages)} stages, {outcome}, reported {report!r}")
+
+
+def ui_stage_label(stage):
+    from rilievo import core
+    return core.stage_label(stage)
 
 
 def last_report():
