@@ -137,10 +137,11 @@ def stage_label(stage):
 
 class StageProgress:
     """A run's share done from the engine's stage events: the typical shares (STAGES) of the stages
-    ended, out of those the run will report, and of the running stage the part its typical time
-    has passed (from the engine's estimate of the whole run), never more than nine tenths of it.
-    Stages the run repeats (Make Printable's depth fit re-solves) count once; the share only
-    grows and stays below 1 until the run is done."""
+    ended, out of those the run will report, and a part of the running stage's that grows with the
+    time it has run against its typical time (from the engine's estimate of the whole run): two
+    thirds once that time has passed, nearer all of it the longer it runs (a loaded machine runs
+    slower than the estimate's), never all of it. Stages the run repeats (Make Printable's depth
+    fit re-solves) count once; the share only grows and stays below 1 until the run is done."""
 
     def __init__(self, stages, expected_seconds):
         self.stages = list(stages)
@@ -170,7 +171,8 @@ class StageProgress:
         if self.stage is not None and self.stage not in self.ended:
             weight = self._weight(self.stage)
             typical = self.expected_seconds * weight / 100.0  # the weights are a first run's percents
-            done += weight * min(0.9, (now - self.stage_started) / typical)
+            running = now - self.stage_started
+            done += weight * running / (running + typical / 2.0)
         self._share = max(self._share, min(done / total, 0.99))
         return self._share
 

@@ -22,7 +22,6 @@ class EngineJob:
         self.error = None
         self.done = False
         self.stage = None  # the stage running now
-        self.stages_ended = 0
         self.events = []  # (stage, seconds or None, monotonic time), as the engine reported them
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
@@ -38,8 +37,6 @@ class EngineJob:
         self.events.append((stage, seconds, time.monotonic()))
         if seconds is None:
             self.stage = stage
-        else:
-            self.stages_ended += 1
 
     def _run(self, work):
         try:
@@ -63,9 +60,6 @@ class EngineJob:
         if self.stopped_at is None:
             self.stopped_at = time.monotonic()
         self.cancel.set()
-
-    def elapsed(self):
-        return time.monotonic() - self.started
 
 
 @bpy.app.handlers.persistent

@@ -150,8 +150,9 @@ for sample, name in (("suzanne.blend", "Suzanne"), ("figure.blend", "Figure")):
 
 
 def dressed_suzanne(args):
-    """Suzanne as an artist hands her over: a Subdivision modifier, UV maps, a color attribute, two
-    materials on alternate faces, flat and smooth faces, sharp edges, custom properties."""
+    """Suzanne as an artist hands her over: Subdivision and Edge Split modifiers, UV maps, a color
+    attribute, two materials on alternate faces, flat and smooth faces, sharp edges, custom
+    properties."""
     source = open_sample(args, "suzanne.blend", "Suzanne")
     mesh = source.data
     if not mesh.uv_layers:
@@ -167,6 +168,9 @@ def dressed_suzanne(args):
     mesh["artist_note"] = "keep me"
     source["turntable"] = 3
     source.modifiers.new("Subdivision", "SUBSURF").levels = 1
+    # Split at its sharp edges: coincident vertices, which the engine welds for its solve.
+    split = source.modifiers.new("EdgeSplit", "EDGE_SPLIT")
+    split.use_edge_angle = False
     mesh.update()
     bpy.context.view_layer.update()
     return source
@@ -211,6 +215,7 @@ def _(args):
     # The positions are the engine's: the same vertices the engine was given, moved.
     report = json.loads(relief["rilievo_report"])
     assert report["input"]["vertices"] == len(relief.data.vertices) == len(evaluated.vertices)
+    assert report["input"]["welded_vertices"] > 0, "the edge split made no coincident vertices to weld"
     assert not np.allclose(world_vertices(relief), world_vertices(source.evaluated_get(bpy.context.evaluated_depsgraph_get())))
 
 
@@ -255,6 +260,17 @@ def _(args):
     used = bpy.context.window_manager.operators[-1]
     assert used.properties.beta_auto and used.properties.beta > 0.0
     assert json.loads(bpy.data.objects["Suzanne_relief.001"]["rilievo_params"])["beta"] is None
+
+
+@check("the panel's progress bar is this Blender's layout.progress (4.0+), else a label")
+def _(args):
+    functions = bpy.types.UILayout.bl_rna.functions
+    if bpy.app.version < (4, 0, 0):
+        assert "progress" not in functions, "this Blender has layout.progress: the panel should use it"
+        return
+    parameters = functions["progress"].parameters
+    assert {"factor", "type", "text"} <= set(parameters.keys())
+    assert "BAR" in {item.identifier for item in parameters["type"].enum_items}
 
 
 def solid_size_mm(obj):

@@ -214,6 +214,16 @@ def screenshot_scrolled():
         x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
         for _ in range(25):  # back to the top, where a run shows its progress
             window.event_simulate(type="WHEELUPMOUSE", value="PRESS", x=x, y=y)
+        bpy.app.timers.register(leave_full_area, first_interval=0.5)  # once the wheel has scrolled
+    except Exception:
+        traceback.print_exc()
+        fail("taking the screenshot")
+        finish()
+
+
+def leave_full_area():
+    try:
+        window, area, region = view3d()
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.screen.screen_full_area()
         bpy.app.timers.register(after_screenshot, first_interval=0.5)

@@ -76,10 +76,15 @@ def test_a_long_stage_creeps_but_never_claims_its_end():
         progress.heard(stage, None, 0.0)
         progress.heard(stage, 0.1, 0.0)
     progress.heard("solve", None, 0.0)
-    at_start = progress.share(0.0)
-    later = progress.share(1000.0)  # far longer than the estimate
     weights = {stage: core.STAGES[stage][1] for stage in core.expected_stages()}
-    assert later - at_start == pytest.approx(0.9 * weights["solve"] / sum(weights.values()))
+    solve = weights["solve"] / sum(weights.values())
+    typical = 10.0 * core.STAGES["solve"][1] / 100.0
+    at_start = progress.share(0.0)
+    on_time = progress.share(typical)
+    assert on_time - at_start == pytest.approx(2.0 / 3.0 * solve)
+    later = [progress.share(typical * factor) for factor in (2, 5, 20, 1000)]  # a slower machine
+    assert all(b > a for a, b in zip([on_time] + later, later)), "it keeps moving while the stage runs"
+    assert later[-1] - at_start < solve and later[-1] < 0.99
     assert progress.text(1000.0).startswith("Solving")
 
 
