@@ -99,7 +99,9 @@ if(RILIEVO_BUILD_PYTHON)
                    ${PROJECT_SOURCE_DIR}/blend_samples/suzanne.blend
                    --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/gui_test.py --
                    --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --screenshot ${PROJECT_BINARY_DIR}/gui_screenshot.png)
-  set_tests_properties(Blender34.Gui PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed;Traceback"
+  # Four screenshots, then four long runs ended early (one of which runs to its end) drawn by
+  # software GL: minutes on a loaded machine.
+  set_tests_properties(Blender34.Gui PROPERTIES TIMEOUT 900 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed;Traceback"
                        ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/gui_user/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/gui_user/config")
 endif()
 

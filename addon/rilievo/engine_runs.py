@@ -148,9 +148,10 @@ def operator_settings(names):
                 annotations[name] = skip_save(view[name])
             elif core.auto_switch(parameter):
                 label = parameter["label"] + (f" ({parameter['symbol']})" if parameter["symbol"] else "")
+                length = {"unit": "LENGTH"} if core.is_length(parameter) else {}  # as the panel shows it
                 annotations[name] = FloatProperty(name=label, description=props.describe(parameter) + "; negative: auto",
                                                   default=-1.0, min=-1.0, max=parameter["maximum"],
-                                                  options={"SKIP_SAVE"})
+                                                  options={"SKIP_SAVE"}, **length)
                 annotations[core.auto_switch(parameter)] = BoolProperty(
                     name="Auto", description=f"Leave it to the engine: {parameter['unset']}", default=True,
                     options={"SKIP_SAVE"})

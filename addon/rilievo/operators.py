@@ -187,12 +187,13 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
                             scale, export, height_map)
 
     def apply(self, context, request, result):
+        # The image first: writing it is what can still fail, before the scene holds anything.
+        image = height_map_image(f"{request.source_name}_height_map", result["height_map"])
         name = f"{request.source_name}_printable"
         solid = result["solid_vertices"] / request.mm_per_unit  # millimetres to scene units
         obj = bpy.data.objects.new(name, bridge.new_mesh(name, solid, result["solid_faces"]))
         obj.location = context.scene.cursor.location
         add_to_scene(context, obj)
-        image = height_map_image(f"{request.source_name}_height_map", result["height_map"])
         obj["rilievo_height_map"] = image  # the image's user: it lives as long as the solid
         printed = result["report"]["print"]
         obj["rilievo_source"] = request.source_name
