@@ -345,7 +345,8 @@ def run_ended_early(how):
             step.update(name="running", started=time.monotonic())
             return 0.05
         if step["name"] == "running":
-            job = next(iter(jobs.RUNNING), None)
+            job = step.setdefault("seen", None) or next(iter(jobs.RUNNING), None)  # kept once it is seen
+            step["seen"] = job
             if job is None or job.stage is None:
                 if time.monotonic() - step["started"] > 30:
                     fail(f"{how}: the engine never started a stage")
@@ -370,8 +371,10 @@ def run_ended_early(how):
                     fail("no screenshot of the run in progress")
                 else:
                     passed(f"the panel shows the run's stage ({shown[-1]!r}): {PROGRESS_SCREENSHOT}")
-                return 0.05
-            step["job"] = job
+                if job.done:
+                    fail("escape: the run ended before Esc could be pressed")
+                    return next_test()
+            step["job"] = job  # Esc at once, while the solve still runs
             step["ended_at"] = time.monotonic()
             if how == "escape":
                 for value in ("PRESS", "RELEASE"):
