@@ -22,12 +22,13 @@ class EngineJob:
         self.error = None
         self.done = False
         self.stage = None  # the stage running now
-        self.stages_ended = 0
         self.events = []  # (stage, seconds or None, monotonic time), as the engine reported them
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
         self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
         self.handled = False  # the operator polling it is done with it: applied, reported or stopped
+        self.progress = None  # a core.StageProgress the main thread feeds with the events (hear())
+        self._heard = 0
         self.started = time.monotonic()
         self._thread = threading.Thread(target=self._run, args=(work,), daemon=True)
         RUNNING.add(self)
@@ -37,8 +38,6 @@ class EngineJob:
         self.events.append((stage, seconds, time.monotonic()))
         if seconds is None:
             self.stage = stage
-        else:
-            self.stages_ended += 1
 
     def _run(self, work):
         try:
@@ -49,14 +48,19 @@ class EngineJob:
             self.done = True
             RUNNING.discard(self)
 
+    def hear(self):
+        """On the main thread: the events the worker reported since the last call, into `progress`."""
+        events = self.events[self._heard:]  # the worker only appends: a slice is a consistent copy
+        self._heard += len(events)
+        if self.progress is not None:
+            for stage, seconds, when in events:
+                self.progress.heard(stage, seconds, when)
+
     def stop(self):
         """Tells the worker to stop at the engine's next stage boundary."""
         if self.stopped_at is None:
             self.stopped_at = time.monotonic()
         self.cancel.set()
-
-    def elapsed(self):
-        return time.monotonic() - self.started
 
 
 @bpy.app.handlers.persistent
@@ -64,6 +68,12 @@ def scene_changed(*_):
     """Handler for undo, redo and file loads: what running jobs read from the scene is stale."""
     for job in list(RUNNING):
         job.scene_changed = True
+
+
+def running():
+    """The job whose progress the panel shows: the newest still running, or None."""
+    jobs = [job for job in RUNNING if job.progress is not None]
+    return max(jobs, key=lambda job: job.started) if jobs else None
 
 
 def stop_all():

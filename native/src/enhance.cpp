@@ -1,5 +1,7 @@
 #include "enhance.hpp"
 
+#include "memory_size.hpp"
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -127,6 +129,12 @@ FaceCorners Enhancer::targets(const Vertices& compressed, double compression, do
   }
   const Vertices enhanced = enhanced_normals(compressed_->normals, compressed_->smoothed, beta, limit);
   return enhanced_corner_depths(compressed, faces, compressed_->normals, enhanced, face_sign_);
+}
+
+double Enhancer::bytes() const {
+  double bytes = model_detail_ ? bytes_of(*model_detail_) : 0.0;
+  if (compressed_) bytes += bytes_of(compressed_->normals) + bytes_of(compressed_->smoothed);
+  return bytes;
 }
 
 }  // namespace rilievo

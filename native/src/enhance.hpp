@@ -52,6 +52,7 @@ class Enhancer {
   // compression `compression`, its detail enhanced by `beta`: each face turned from its own
   // normal by what the enhancement did to its corners.
   FaceCorners targets(const Vertices& compressed, double compression, double beta);
+  double bytes() const;  // what it keeps between solves
 
  private:
   const Surface& surface_;

@@ -59,6 +59,8 @@ class FactorizationCache {
   int factorizations() const { return factorizations_; }
   // After the system's values changed (its pattern did not): the analysis still holds.
   void forget_factorizations() { kept_.clear(); }
+  // What it keeps: the analysis (once taken) and the kept factorizations with their updates.
+  double bytes() const;
 
  private:
   const CholmodAnalysis& analysis();
