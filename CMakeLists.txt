@@ -52,6 +52,21 @@ rilievo_require(CGAL libcgal-dev)
 rilievo_require(nlohmann_json nlohmann-json3-dev 3)
 rilievo_require(CLI11 libcli11-dev)
 rilievo_require(PNG libpng-dev)
+# The solid that keeps the undercuts is a level set (OpenVDB); the 3MF writer is lib3mf's.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+rilievo_require(OpenVDB libopenvdb-dev)
+# lib3mf's pkg-config file asks for libzip's development files too, which its library does not
+# need: its header and library are looked for directly.
+find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf)
+find_library(LIB3MF_LIBRARY 3MF)
+if(NOT LIB3MF_INCLUDE_DIR OR NOT LIB3MF_LIBRARY)
+  message(FATAL_ERROR "Rilievo needs lib3mf: install it with `apt-get install lib3mf-dev` "
+                      "(or run scripts/deps.sh, which installs everything).")
+endif()
+message(STATUS "Found lib3mf: ${LIB3MF_LIBRARY}")
+add_library(rilievo_lib3mf INTERFACE)
+target_include_directories(rilievo_lib3mf INTERFACE ${LIB3MF_INCLUDE_DIR})
+target_link_libraries(rilievo_lib3mf INTERFACE ${LIB3MF_LIBRARY})
 find_package(Threads REQUIRED)
 # OpenMP spreads the enhancement's per-vertex and per-face loops over the cores. GCC brings
 # it; clang (the sanitizer build) needs libomp, and without it those loops run on one core.

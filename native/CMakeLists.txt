@@ -12,6 +12,7 @@ add_library(rilievo_core STATIC
   src/frame.cpp
   src/hygiene.cpp
   src/handles_io.cpp
+  src/lean_surface.cpp
   src/locate.cpp
   src/mesh.cpp
   src/mesh_checks.cpp
@@ -31,11 +32,15 @@ add_library(rilievo_core STATIC
   src/resources.cpp
   src/report.cpp
   src/shapes.cpp
+  src/solid_plate.cpp
+  src/three_mf.cpp
   src/solver.cpp
   src/stage.cpp
   src/surface.cpp
   src/targets.cpp
+  src/terrain.cpp
   src/topology.cpp
+  src/undercuts.cpp
   src/voxel_grid.cpp
   src/weld.cpp
 )
@@ -44,7 +49,7 @@ target_include_directories(rilievo_core
   PRIVATE src)
 target_link_libraries(rilievo_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG rilievo_cholmod Threads::Threads ${CMAKE_DL_LIBS})
+  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG OpenVDB::openvdb rilievo_lib3mf rilievo_cholmod Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(rilievo_core PRIVATE OpenMP::OpenMP_CXX)
