@@ -7,7 +7,7 @@ file(GLOB RILIEVO_NATIVE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nat
 add_library(rilievo_large_allocations_fail SHARED native/large_allocations_fail.cpp)
 add_executable(rilievo_tests ${RILIEVO_NATIVE_TESTS})
 target_include_directories(rilievo_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${CMAKE_CURRENT_SOURCE_DIR}/native)
-target_link_libraries(rilievo_tests PRIVATE rilievo_core GTest::gtest_main rilievo_cholmod CGAL::CGAL PNG::PNG)
+target_link_libraries(rilievo_tests PRIVATE rilievo_core GTest::gtest_main rilievo_cholmod CGAL::CGAL PNG::PNG rilievo_lib3mf)
 target_compile_definitions(rilievo_tests PRIVATE
   RILIEVO_CLI="$<TARGET_FILE:rilievo>"
   RILIEVO_LARGE_ALLOCATIONS_FAIL="$<TARGET_FILE:rilievo_large_allocations_fail>"

@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
   app.add_flag("--dry-run", dry_run, "check the input and print what the run would need (JSON); write nothing");
   auto* making = "Ready to make (relief frame, millimetres when a size is given)";
-  app.add_option("--solid", solid_path, "write the relief fused with its plate: one closed solid (.stl, .obj)")
+  app.add_option("--solid", solid_path, "write the relief fused with its plate: one closed solid (.3mf, .stl, .obj)")
       ->group(making);
   app.add_option("--height-map", height_map_path, "write a 16-bit grayscale PNG height map (plane 0, peak 65535)")
       ->group(making);
@@ -163,8 +163,8 @@ int main(int argc, char** argv) {
       throw rilievo::InputError("making ready to print works in the relief frame: drop --frame input");
     if (!solid_path.empty() && !(print.base_mm > 0.0))
       throw rilievo::InputError("a solid needs a base plate: give --base-mm");
-    if (!solid_path.empty() && !rilievo::is_supported_mesh_path(solid_path))
-      throw rilievo::InputError("'" + solid_path + "' is not a mesh file Rilievo writes (.obj, .ply, .off, .stl)");
+    if (!solid_path.empty() && !rilievo::is_supported_solid_path(solid_path))
+      throw rilievo::InputError("'" + solid_path + "' is not a solid file Rilievo writes (.3mf, .stl, .obj, .ply, .off)");
     if (!height_map_path.empty() && std::filesystem::path(height_map_path).extension() != ".png")
       throw rilievo::InputError("the height map is a PNG: '" + height_map_path + "' does not end in .png");
 
@@ -216,7 +216,7 @@ int main(int argc, char** argv) {
       rilievo::write_mesh_atomic(output, printable ? printable->relief : with_vertices(mesh, relief.vertices));
       written.push_back(output);
       if (!solid_path.empty()) {
-        rilievo::write_mesh_atomic(solid_path, printable->solid);
+        rilievo::write_solid_atomic(solid_path, printable->solid);
         written.push_back(solid_path);
       }
       if (!height_map_path.empty()) {

@@ -40,7 +40,8 @@ void bind_printable(py::module_& module) {
 
 Keyword parameters: those of make_relief (progress and cancel too), and depth (the relief's exact height above the plane:
 mm with a size, else input units), width_mm, height_mm, base_mm, margin_mm, outline
-('rectangle' or 'silhouette'), dpi or samples. Returns make_relief's dict (its vertices in input
+('rectangle' or 'silhouette'), dpi or samples, undercuts ('keep': the relief itself, overhangs
+and all; 'fill': its front filled down to the plane) and resolution_mm. Returns make_relief's dict (its vertices in input
 units) and relief (n, 3: millimetres, relief frame, exact depth), solid_vertices and solid_faces
 (the relief fused with its plate; empty without base_mm), height_map (uint16, rows from the top),
 and report['print'].)");
@@ -54,6 +55,16 @@ and report['print'].)");
       },
       py::arg("path"), py::arg("vertices"), py::arg("faces"),
       "Write a triangle mesh (.stl binary, .obj, .ply, .off) atomically: no partial file on failure.");
+
+  module.def(
+      "write_solid",
+      [](const std::string& path, VertexArray vertices, FaceArray faces) {
+        const Mesh mesh = mesh_from(vertices, faces);
+        py::gil_scoped_release unlocked;
+        write_solid_atomic(path, mesh);
+      },
+      py::arg("path"), py::arg("vertices"), py::arg("faces"),
+      "Write a solid (.3mf in millimetres, one object; or as write_mesh writes) atomically: no partial file on failure.");
 
   module.def(
       "write_height_map",

@@ -261,6 +261,19 @@ std::vector<Parameter> make_table() {
     dpi.artist_default = 100.0;
     add(stored(dpi, [](auto& run) -> auto& { return run.print.dpi; }));
   }
+  {
+    Parameter undercuts = printing(described("undercuts", Kind::Choice, "undercuts", "Undercuts", "", "make", "",
+                                             "keep: the relief itself, overhangs and all, for printing; fill: its "
+                                             "front filled down to the plane, for milling"));
+    undercuts.choices = {"keep", "fill"};
+    add(chosen<Undercuts>(undercuts, [](auto& run) -> auto& { return run.print.undercuts; }));
+  }
+  add(stored(printing(ranged(described("resolution_mm", Kind::Number, "the resolution", "Printer resolution", "",
+                                       "make", "mm",
+                                       "kept solid: its voxel, and thinner parts are thickened to "
+                                       "it; filled front: within a tenth of it of its samples"),
+                             0.005, 10.0)),
+             [](auto& run) -> auto& { return run.print.resolution_mm; }));
   add(developers_only(stored(
       printing(unset_means(ranged(described("samples", Kind::Integer, "the sample count", "Samples", "", "make", "",
                                             "the same sampling as samples along the longer side"),

@@ -8,8 +8,11 @@
 // three-axis mill or a print seen from the front makes of the relief.
 #include "png_image.hpp"
 #include "raster.hpp"
+#include "solid_plate.hpp"
 #include "stage.hpp"
+#include "terrain.hpp"
 #include "topology.hpp"
+#include "undercuts.hpp"
 
 #include <rilievo/parameters.hpp>
 #include <rilievo/printable.hpp>
@@ -34,6 +37,18 @@ std::string number(double value) {
 
 void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(message);
+}
+
+nlohmann::json solid_report(const Printable& p) {
+  const SolidFigures& f = p.solid_figures;
+  nlohmann::json solid = {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}, {"seconds", f.seconds}};
+  if (f.voxel_mm > 0.0)
+    solid.update({{"voxel_mm", f.voxel_mm}, {"voxels", f.voxels}, {"faces_voxelized", f.faces_voxelized},
+                  {"holes_closed", f.holes_closed},
+                  {"thin_faces", f.thin_faces}, {"thin_area_mm2", f.thin_area_mm2}, {"top_scale", f.top_scale}});
+  else
+    solid.update({{"front_points", f.front_points}, {"front_error_mm", f.front_error_mm}});
+  return solid;
 }
 
 }  // namespace
@@ -205,7 +220,7 @@ std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& 
 
 }  // namespace
 
-Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map) {
+Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map, SolidFigures* figures) {
   validate_print_params(params);
   validate_mesh(relief_mm);
   const FrontSamples s = sample_front(relief_mm, params);
@@ -224,41 +239,34 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   }
   if (params.base_mm <= 0.0) return {};
 
+  const auto start = std::chrono::steady_clock::now();
+  SolidFigures made;
   const std::vector<std::uint8_t> cell = plate_cells(s, params);
-  const int cx = s.nx - 1, cy = s.ny - 1;
-  std::vector<int> top(s.height.size(), -1);
-  std::vector<Eigen::Vector3d> points;
-  const auto corner = [&](int i, int j) {
-    int& index = top[s.at(i, j)];
-    if (index < 0) {
-      index = static_cast<int>(points.size());
-      points.emplace_back(s.x[i], s.y[j], s.height[s.at(i, j)]);
-      points.emplace_back(s.x[i], s.y[j], -params.base_mm);
-    }
-    return index;  // its back twin is index + 1
-  };
-  std::vector<Eigen::Vector3i> triangles;
-  const auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < cx && j < cy && cell[static_cast<size_t>(j) * cx + i]; };
-  for (int j = 0; j < cy; ++j)
-    for (int i = 0; i < cx; ++i) {
-      if (!in(i, j)) continue;
-      const int a = corner(i, j), b = corner(i + 1, j), c = corner(i + 1, j + 1), d = corner(i, j + 1);
-      triangles.emplace_back(a, b, c);  // front, counter-clockwise seen from +z
-      triangles.emplace_back(a, c, d);
-      triangles.emplace_back(a + 1, c + 1, b + 1);  // back, facing −z
-      triangles.emplace_back(a + 1, d + 1, c + 1);
-      // A wall on each side with no cell beyond, along the front's edge p → q.
-      const std::pair<int, int> sides[4][2] = {{{i, j}, {i + 1, j}}, {{i + 1, j}, {i + 1, j + 1}},
-                                               {{i + 1, j + 1}, {i, j + 1}}, {{i, j + 1}, {i, j}}};
-      const std::pair<int, int> beyond[4] = {{i, j - 1}, {i + 1, j}, {i, j + 1}, {i - 1, j}};
-      for (int k = 0; k < 4; ++k) {
-        if (in(beyond[k].first, beyond[k].second)) continue;
-        const int p = corner(sides[k][0].first, sides[k][0].second), q = corner(sides[k][1].first, sides[k][1].second);
-        triangles.emplace_back(q, p, p + 1);
-        triangles.emplace_back(q, p + 1, q + 1);
-      }
-    }
-  return {vertices_from_rows(points), faces_from_rows(triangles)};
+  Mesh top;
+  if (params.undercuts == Undercuts::Keep) {
+    const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm);
+    made.voxel_mm = kept.voxel_mm;
+    made.voxels = kept.active_voxels;
+    made.faces_voxelized = kept.faces_voxelized;
+    made.holes_closed = kept.holes_closed;
+    made.thin_faces = kept.thin_faces;
+    made.thin_area_mm2 = kept.thin_area_mm2;
+    top = kept_top(kept, cell, s.x, s.y);
+    // The level set rounds the highest point off by up to a voxel; the heights scaled back (the
+    // plane stays where it is) put the top exactly at the depth asked for.
+    const double highest = top.vertices.col(2).maxCoeff(), wanted = relief_mm.vertices.col(2).maxCoeff();
+    made.top_scale = wanted / highest;
+    top.vertices.col(2) *= made.top_scale;
+  } else {
+    const Terrain front = adaptive_front(s.x, s.y, s.height, cell, 0.1 * params.resolution_mm);
+    made.front_points = front.points;
+    made.front_error_mm = front.error;
+    top = front.top;
+  }
+  const Mesh solid = close_with_plate(top, params.base_mm);
+  made.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (figures) *figures = made;
+  return solid;
 }
 
 Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,
@@ -296,7 +304,7 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.height_mm = height * out.mm_per_unit;
   out.result = solver.relief();
   run_stage("plate", progress, 0.0, out.result.seconds,
-            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map); });
+            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures); });
   return out;
 }
 
@@ -308,7 +316,9 @@ nlohmann::json print_report(const Printable& p, const PrintParams& params) {
                            {"base_mm", params.base_mm},
                            {"margin_mm", params.margin_mm},
                            {"outline", params.outline == Outline::Rectangle ? "rectangle" : "silhouette"},
-                           {"solid", {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}}},
+                           {"undercuts", params.undercuts == Undercuts::Keep ? "keep" : "fill"},
+                           {"resolution_mm", params.resolution_mm},
+                           {"solid", solid_report(p)},
                            {"height_map", {{"width", p.height_map.width}, {"height", p.height_map.height},
                                            {"pixel_mm", p.height_map.pixel_mm}}}};
   if (p.fit)

@@ -27,6 +27,7 @@ from ._rilievo import (
     read_mesh,
     write_height_map,
     write_mesh,
+    write_solid,
 )
 from ._cli import cli_path
 
@@ -46,4 +47,5 @@ __all__ = [
     "read_mesh",
     "write_height_map",
     "write_mesh",
+    "write_solid",
 ]

@@ -89,6 +89,8 @@ def make_printable(
     outline: Literal["rectangle", "silhouette"] = ...,
     dpi: Optional[float] = ...,
     samples: Optional[int] = ...,
+    undercuts: Literal["keep", "fill"] = ...,
+    resolution_mm: float = ...,
     progress: Optional[Progress] = ...,
     cancel: Optional[CancelFlag] = ...,
     **relief_parameters: Any,
@@ -144,6 +146,10 @@ def read_mesh(path: str) -> Tuple[NDArray[np.float64], NDArray[np.int32]]:
 
 def write_mesh(path: str, vertices: ArrayLike, faces: ArrayLike) -> None:
     """Write a triangle mesh (.stl binary, .obj, .ply, .off) atomically."""
+
+
+def write_solid(path: str, vertices: ArrayLike, faces: ArrayLike) -> None:
+    """Write a solid (.3mf in millimetres, one object; .stl, .obj, .ply, .off) atomically."""
 
 
 def read_height_map(path: str) -> NDArray[np.uint16]:

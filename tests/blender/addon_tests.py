@@ -225,31 +225,37 @@ def print3d_toolbox_counts(obj):
     return counts
 
 
-@check("make printable: one closed solid at the asked size and depth, flat back, the 3D-Print Toolbox passes, STL")
+@check("make printable, undercuts kept (3MF) and filled (STL): one closed solid at the asked size and depth, "
+       "flat back, the 3D-Print Toolbox passes")
 def _(args):
-    open_sample(args, "suzanne.blend", "Suzanne")
-    stl = os.path.join(tempfile.mkdtemp(), "suzanne.stl")
-    assert bpy.ops.rilievo.make_printable(width_mm=80.0, depth_mm=10.0, base_mm=3.0, margin_mm=4.0, dpi=40.0,
-                                          export_path=stl) == {"FINISHED"}
-    solid = bpy.data.objects["Suzanne_printable"]
-    co = np.empty(len(solid.data.vertices) * 3)
-    solid.data.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
-    assert abs(co[:, 2].min() + 3.0) < 1e-5 and np.all((co[:, 2] > -1e-5) | (np.abs(co[:, 2] + 3.0) < 1e-5)), "back not flat"
-    assert abs(co[:, 2].max() - 10.0) < 0.01, f"depth {co[:, 2].max()}"
-    assert abs(np.ptp(co[:, 0]) - 88.0) < 0.088, f"width {np.ptp(co[:, 0])}"
-    import bmesh
-    mesh = bmesh.new()
-    mesh.from_mesh(solid.data)
-    assert all(edge.is_manifold for edge in mesh.edges) and all(v.is_manifold for v in mesh.verts), "not manifold"
-    mesh.free()
-    counts = print3d_toolbox_counts(solid)
-    print("3D-Print Toolbox:", "not bundled with this Blender" if counts is None else counts)
-    if counts is not None:
-        assert counts and all(count == 0 for count in counts.values()), f"3D-Print Toolbox: {counts}"
-    assert os.path.getsize(stl) == 84 + 50 * len(solid.data.polygons), "the STL is not the solid"
-    printed = json.loads(solid["rilievo_print"])
-    assert abs(printed["width_mm"] - 80.0) < 0.08
+    for undercuts, extension in (("keep", ".3mf"), ("fill", ".stl")):
+        open_sample(args, "suzanne.blend", "Suzanne")
+        stl = os.path.join(tempfile.mkdtemp(), "suzanne" + extension)
+        assert bpy.ops.rilievo.make_printable(width_mm=80.0, depth_mm=10.0, base_mm=3.0, margin_mm=4.0, dpi=40.0,
+                                              undercuts=undercuts, resolution_mm=0.5, export_path=stl) == {"FINISHED"}
+        solid = bpy.data.objects["Suzanne_printable"]
+        co = np.empty(len(solid.data.vertices) * 3)
+        solid.data.vertices.foreach_get("co", co)
+        co = co.reshape(-1, 3)
+        assert abs(co[:, 2].min() + 3.0) < 1e-5 and np.all((co[:, 2] > -1e-5) | (np.abs(co[:, 2] + 3.0) < 1e-5)), "back not flat"
+        assert abs(co[:, 2].max() - 10.0) < 0.01, f"depth {co[:, 2].max()}"
+        assert abs(np.ptp(co[:, 0]) - 88.0) < 0.088, f"width {np.ptp(co[:, 0])}"
+        import bmesh
+        mesh = bmesh.new()
+        mesh.from_mesh(solid.data)
+        assert all(edge.is_manifold for edge in mesh.edges) and all(v.is_manifold for v in mesh.verts), "not manifold"
+        mesh.free()
+        counts = print3d_toolbox_counts(solid)
+        print("3D-Print Toolbox:", "not bundled with this Blender" if counts is None else counts)
+        if counts is not None:
+            assert counts and all(count == 0 for count in counts.values()), f"3D-Print Toolbox: {counts}"
+        if extension == ".stl":
+            assert os.path.getsize(stl) == 84 + 50 * len(solid.data.polygons), "the STL is not the solid"
+        else:
+            with open(stl, "rb") as written:
+                assert written.read(2) == b"PK", "the 3MF is not a zip package"
+        printed = json.loads(solid["rilievo_print"])
+        assert abs(printed["width_mm"] - 80.0) < 0.08 and printed["undercuts"] == undercuts
 
 
 @check("make printable without a base, or exporting where it cannot write: refused, nothing made")

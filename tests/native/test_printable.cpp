@@ -2,17 +2,12 @@
 // 16-bit height map (read back with libpng).
 #include "cli_run.hpp"
 #include "relief_checks.hpp"
+#include "solid_checks.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/printable.hpp>
 #include <rilievo/shapes.hpp>
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Polygon_mesh_processing/orientation.h>
-#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Polygon_mesh_processing/measure.h>
-#include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
 #include <png.h>
 
@@ -24,31 +19,6 @@
 
 namespace rilievo {
 namespace {
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using SurfaceMesh = CGAL::Surface_mesh<Kernel::Point_3>;
-namespace PMP = CGAL::Polygon_mesh_processing;
-
-// Closed, manifold, outward, no self-intersections, positive volume: what a slicer needs.
-void expect_printable_solid(const Mesh& solid) {
-  ASSERT_GT(solid.faces.rows(), 0);
-  std::vector<Kernel::Point_3> points;
-  for (Eigen::Index v = 0; v < solid.vertices.rows(); ++v)
-    points.emplace_back(solid.vertices(v, 0), solid.vertices(v, 1), solid.vertices(v, 2));
-  std::vector<std::array<std::size_t, 3>> triangles;
-  for (Eigen::Index f = 0; f < solid.faces.rows(); ++f)
-    triangles.push_back({static_cast<size_t>(solid.faces(f, 0)), static_cast<size_t>(solid.faces(f, 1)),
-                         static_cast<size_t>(solid.faces(f, 2))});
-  // A soup that is not a manifold polygon mesh (an edge with three faces, a pinched vertex, a
-  // flipped face) is refused here.
-  ASSERT_TRUE(PMP::is_polygon_soup_a_polygon_mesh(triangles)) << "not a manifold, consistently oriented surface";
-  SurfaceMesh mesh;
-  PMP::polygon_soup_to_polygon_mesh(points, triangles, mesh);
-  EXPECT_TRUE(CGAL::is_closed(mesh)) << "the solid has a hole";
-  EXPECT_TRUE(PMP::is_outward_oriented(mesh));
-  EXPECT_FALSE(PMP::does_self_intersect(mesh)) << "the solid intersects itself";
-  EXPECT_GT(PMP::volume(mesh), 0.0);
-}
 
 struct Gray16 {
   int width = 0, height = 0;
@@ -96,6 +66,7 @@ TEST(Printable, SkeletonAtExactDepthAndWidthOnARectangularPlate) {
   print.base_mm = 3.0;
   print.margin_mm = 5.0;
   print.samples = 200;
+  print.resolution_mm = 0.5;  // the kept solid's voxels: coarse, for a quick test
   const Printable made = make_printable(mesh, along_minus_z(), print);
 
   ASSERT_TRUE(made.fit);
@@ -109,7 +80,7 @@ TEST(Printable, SkeletonAtExactDepthAndWidthOnARectangularPlate) {
   EXPECT_EQ(made.result.quality.front_cut, 0.0);
 
   const Mesh& solid = made.solid;
-  expect_printable_solid(solid);
+  testing::expect_printable_solid(solid);
   EXPECT_DOUBLE_EQ(solid.vertices.col(2).minCoeff(), -3.0);
   for (Eigen::Index v = 0; v < solid.vertices.rows(); ++v)
     if (solid.vertices(v, 2) < 0.0) EXPECT_EQ(solid.vertices(v, 2), -3.0) << "the back is not flat";
@@ -128,14 +99,16 @@ TEST(Printable, MultiPartFigureOnItsSilhouette) {
   print.margin_mm = 3.0;
   print.outline = Outline::Silhouette;
   print.samples = 160;
+  print.resolution_mm = 0.5;
   const Printable made = make_printable(mesh, along_minus_z(), print);
   EXPECT_NEAR(made.height_mm, 80.0, 0.08);
-  expect_printable_solid(made.solid);
+  testing::expect_printable_solid(made.solid);
   EXPECT_DOUBLE_EQ(made.solid.vertices.col(2).minCoeff(), -2.0);
   // The silhouette plate is smaller than the rectangle around it.
   print.outline = Outline::Rectangle;
   const Printable boxed = make_printable(mesh, along_minus_z(), print);
-  EXPECT_LT(made.solid.faces.rows(), boxed.solid.faces.rows());
+  EXPECT_LT(CGAL::Polygon_mesh_processing::volume(testing::surface_mesh_of(made.solid)),
+            CGAL::Polygon_mesh_processing::volume(testing::surface_mesh_of(boxed.solid)));
 }
 
 TEST(Printable, DepthInInputUnitsWithoutASize) {
@@ -227,13 +200,13 @@ TEST(Printable, CommandLineWritesASolidSTLThatReadsBackClosed) {
   const std::string out = (folder / "relief.obj").string(), solid = (folder / "solid.stl").string(),
                     map = (folder / "map.png").string(), report = (folder / "report.json").string();
   std::string message;
-  ASSERT_EQ(run_cli(input + " " + out + " --width-mm 90 --depth-mm 8 --base-mm 2.5 --margin-mm 4 --samples 150 --solid " +
+  ASSERT_EQ(run_cli(input + " " + out + " --width-mm 90 --depth-mm 8 --base-mm 2.5 --margin-mm 4 --samples 150 --undercuts fill --solid " +
                         solid + " --height-map " + map + " --report " + report + " --quiet",
                     &message),
             0)
       << message;
   const Mesh read_back = read_mesh(solid);  // binary STL, single precision
-  expect_printable_solid(read_back);
+  testing::expect_printable_solid(read_back);
   EXPECT_NEAR(read_back.vertices.col(2).maxCoeff(), 8.0, 8e-3);
   EXPECT_NEAR(read_back.vertices.col(2).minCoeff(), -2.5, 1e-5);
   EXPECT_NEAR(read_back.vertices.col(0).maxCoeff() - read_back.vertices.col(0).minCoeff(), 98.0, 0.098);

@@ -56,8 +56,12 @@ def test_a_relief_a_resolve_and_a_printable_solid(tmp_path):
     handles["attaching"] = handles["attaching"][1:]
     edited = solver.resolve_handles(handles)
     assert edited["handles"]["attaching"].tolist() == handles["attaching"]
-    made = rilievo.make_printable(vertices, faces, width_mm=40.0, depth=3.0, base_mm=2.0, samples=48)
+    made = rilievo.make_printable(vertices, faces, width_mm=40.0, depth=3.0, base_mm=2.0, margin_mm=2.0, samples=48,
+                                  resolution_mm=0.5)
     assert len(made["solid_faces"]) > 0 and made["height_map"].dtype == np.uint16
+    assert made["report"]["print"]["undercuts"] == "keep"  # OpenVDB and lib3mf came inside the wheel
+    rilievo.write_solid(str(tmp_path / "solid.3mf"), made["solid_vertices"], made["solid_faces"])
+    assert (tmp_path / "solid.3mf").read_bytes()[:2] == b"PK"
 
 
 def test_meshes_and_height_maps_round_trip(tmp_path):
@@ -100,7 +104,8 @@ def test_the_rilievo_command_runs_on_a_generated_mesh(tmp_path):
     rilievo.write_mesh(str(tmp_path / "in.obj"), vertices, faces)
     run = subprocess.run([command, str(tmp_path / "in.obj"), str(tmp_path / "out.obj"), "--alpha", "0.5",
                           "--report", str(tmp_path / "report.json"), "--solid", str(tmp_path / "solid.stl"),
-                          "--width-mm", "40", "--base-mm", "2"], capture_output=True, text=True)
+                          "--width-mm", "40", "--base-mm", "2", "--margin-mm", "2", "--resolution-mm", "0.5"],
+                         capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     out_vertices, out_faces = rilievo.read_mesh(str(tmp_path / "out.obj"))
     assert out_vertices.shape == vertices.shape and np.array_equal(out_faces, faces)

@@ -143,7 +143,7 @@ def test_solver_resolves_edited_handles_like_a_fresh_run():
 def test_make_printable_gives_a_sized_relief_a_solid_and_a_height_map(tmp_path):
     vertices, faces = bumps(30)
     made = _rilievo.make_printable(vertices, faces, width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0,
-                                   samples=64, alpha=0.5)
+                                   samples=64, alpha=0.5, undercuts="fill")
     relief = made["relief"]
     assert relief.shape == vertices.shape
     assert abs(np.ptp(relief[:, 0]) - 50.0) < 0.05
@@ -162,8 +162,28 @@ def test_make_printable_gives_a_sized_relief_a_solid_and_a_height_map(tmp_path):
     _rilievo.write_height_map(str(tmp_path / "map.png"), height_map)
     assert (tmp_path / "solid.stl").stat().st_size == 84 + 50 * len(solid_faces)  # binary STL
     assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert made["report"]["print"]["undercuts"] == "fill"
     with pytest.raises(ValueError, match="base thickness"):
         _rilievo.make_printable(vertices, faces, base_mm=-1.0)
+    with pytest.raises(ValueError, match="unknown undercuts"):
+        _rilievo.make_printable(vertices, faces, base_mm=1.0, undercuts="carve")
+
+
+def test_make_printable_keeps_the_undercuts_and_writes_3mf(tmp_path):
+    vertices, faces = bumps(30)
+    made = _rilievo.make_printable(vertices, faces, width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0,
+                                   samples=64, alpha=0.5, undercuts="keep", resolution_mm=0.5)
+    solid, solid_faces = made["solid_vertices"], made["solid_faces"]
+    assert solid[:, 2].min() == -2.0 and abs(solid[:, 2].max() - 4.0) < 4e-3
+    edges = np.concatenate([solid_faces[:, [0, 1]], solid_faces[:, [1, 2]], solid_faces[:, [2, 0]]])
+    directed = {tuple(e) for e in edges.tolist()}
+    assert len(directed) == len(edges) and all((b, a) in directed for a, b in directed)
+    solid_report = made["report"]["print"]["solid"]
+    assert made["report"]["print"]["undercuts"] == "keep" and solid_report["voxel_mm"] == 0.5
+    _rilievo.write_solid(str(tmp_path / "solid.3mf"), solid, solid_faces)
+    assert (tmp_path / "solid.3mf").read_bytes()[:2] == b"PK"  # a 3MF is a zip package
+    with pytest.raises(ValueError, match="not a solid file"):
+        _rilievo.write_solid(str(tmp_path / "solid.gltf"), solid, solid_faces)
     with pytest.raises(ValueError, match="unknown parameter"):
         _rilievo.make_printable(vertices, faces, base_thickness=1.0)
 

@@ -17,6 +17,12 @@ enum class Outline {
   Silhouette,  // the relief's front-view silhouette, offset by the margin
 };
 
+// What the solid makes of the relief's overhangs.
+enum class Undercuts {
+  Keep,  // the relief itself, its surface above the plane as it is: for printing
+  Fill,  // its front envelope, filled down to the plane: for a three-axis mill, as the height map
+};
+
 struct PrintParams {
   // The relief's height above the plane, in output units: millimetres when a size is given,
   // input units otherwise.
@@ -31,6 +37,10 @@ struct PrintParams {
   // the longer side (default 512).
   std::optional<double> dpi;
   std::optional<int> samples;
+  Undercuts undercuts = Undercuts::Keep;
+  // The printer's resolution: the kept solid's voxel, and parts thinner than it
+  // are thickened to it; the filled front deviates from its samples by at most a tenth of it.
+  double resolution_mm = 0.1;
 };
 
 void validate_print_params(const PrintParams& params);
@@ -56,10 +66,25 @@ struct HeightMap {
   double pixel_mm = 0.0;  // sample spacing
 };
 
+// How the solid was made, for the report.
+struct SolidFigures {
+  double seconds = 0.0;
+  double voxel_mm = 0.0;       // keep: the level set's voxel
+  long long voxels = 0;        // keep: its active voxels
+  long long faces_voxelized = 0;  // keep: the faces meshed from them, before the simplification
+  int holes_closed = 0;        // keep: boundary loops of the relief closed before its inside was taken
+  int thin_faces = 0;          // keep: faces of the relief in parts thinner than the resolution, thickened
+  double thin_area_mm2 = 0.0;
+  double top_scale = 1.0;      // keep: the heights' scale that puts the solid's top at the relief's
+  int front_points = 0;        // fill: the samples the adaptive front kept
+  double front_error_mm = 0.0; // fill: its largest deviation from the samples
+};
+
 struct Printable {
   Relief result;  // the pipeline's own result and report (relief frame, input units, before the depth fit's scale)
   Mesh relief;    // the relief in millimetres, relief frame (plane z = 0), at the exact depth
   Mesh solid;   // relief fused with the plate: closed, manifold, no self-intersections; empty without a base
+  SolidFigures solid_figures;
   HeightMap height_map;
   double mm_per_unit = 1.0;
   double depth_mm = 0.0;              // the relief's height above the plane
@@ -76,7 +101,13 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
 nlohmann::json print_report(const Printable& printable, const PrintParams& params);
 
 // The solid and the height map from a relief already in millimetres (relief frame).
-Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map);
+Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map,
+                 SolidFigures* figures = nullptr);
+
+// Writes a solid as 3MF (lib3mf: millimetres, one object) or as any mesh file write_mesh_atomic
+// writes, atomically: the file is whole or not there. Throws InputError for an unknown extension.
+void write_solid_atomic(const std::string& path, const Mesh& solid);
+bool is_supported_solid_path(const std::string& path);
 
 // Writes the height map as a 16-bit grayscale PNG, atomically. Throws std::runtime_error.
 void write_height_map(const std::string& path, const HeightMap& map);
