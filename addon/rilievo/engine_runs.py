@@ -69,7 +69,7 @@ class PrintRequest(Request):
         made = engine.make_printable(self.vertices, self.triangles, frame="relief", **self.params, **self.print_params,
                                      progress=progress, cancel=cancel)
         if self.export_path:  # before anything enters the scene: a failed export changes nothing
-            engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
+            engine.write_solid(self.export_path, made["solid_vertices"], made["solid_faces"])
         return made
 
 

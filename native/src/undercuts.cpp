@@ -317,6 +317,9 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
         kept.emplace_back(found->second, b, c);
         break;  // a face has at most one such edge: three vertices on the plane would have left it out
       }
+    half_edges.clear();  // the split faces' edges
+    for (const Eigen::Vector3i& f : kept)
+      for (int k = 0; k < 3; ++k) half_edges.insert(pack(f[k], f[(k + 1) % 3]));
     std::unordered_set<int> bounding;
     for (const Eigen::Vector3i& f : kept)
       for (int k = 0; k < 3; ++k)
@@ -372,10 +375,17 @@ Mesh unpinched(const Mesh& surface, double step) {
         if (count == 0) sum.setZero();
         sum += points[faces(incident[i], k)], ++count;
       }
+    const Eigen::Vector3d at = points[v];
+    bool first = true;  // the first fan keeps v itself: no vertex is left without a face
     for (auto& [fan, direction] : towards) {
-      Eigen::Vector3d shift = direction.first / direction.second - points[v];
+      Eigen::Vector3d shift = direction.first / direction.second - at;
       shift.z() = 0.0;
-      points.push_back(points[v] + step * shift.normalized());
+      if (first) {
+        points[v] = at + step * shift.normalized();
+        first = false;
+        continue;
+      }
+      points.push_back(at + step * shift.normalized());
       const int copy = static_cast<int>(points.size()) - 1;
       for (int i = 0; i < static_cast<int>(incident.size()); ++i)
         if (fans.root(i) == fan)

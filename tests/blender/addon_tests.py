@@ -232,7 +232,7 @@ def _(args):
         open_sample(args, "suzanne.blend", "Suzanne")
         stl = os.path.join(tempfile.mkdtemp(), "suzanne" + extension)
         assert bpy.ops.rilievo.make_printable(width_mm=80.0, depth_mm=10.0, base_mm=3.0, margin_mm=4.0, dpi=40.0,
-                                              undercuts=undercuts, resolution_mm=0.5, export_path=stl) == {"FINISHED"}
+                                              undercuts=undercuts.upper(), resolution_mm=0.5, export_path=stl) == {"FINISHED"}
         solid = bpy.data.objects["Suzanne_printable"]
         co = np.empty(len(solid.data.vertices) * 3)
         solid.data.vertices.foreach_get("co", co)

@@ -11,6 +11,7 @@
 #include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -42,6 +43,10 @@ inline void expect_printable_solid(const Mesh& solid) {
   // A soup that is not a manifold polygon mesh (an edge with three faces, a pinched vertex, a
   // flipped face) is refused here.
   ASSERT_TRUE(PMP::is_polygon_soup_a_polygon_mesh(triangles)) << "not a manifold, consistently oriented surface";
+  std::vector<bool> used(static_cast<size_t>(solid.vertices.rows()), false);
+  for (const auto& t : triangles)
+    for (const std::size_t v : t) used[v] = true;
+  EXPECT_EQ(std::count(used.begin(), used.end(), false), 0) << "vertices of no face (Blender calls them non-manifold)";
   const SurfaceMesh mesh = surface_mesh_of(solid);
   EXPECT_TRUE(CGAL::is_closed(mesh)) << "the solid has a hole";
   EXPECT_TRUE(PMP::is_outward_oriented(mesh));
