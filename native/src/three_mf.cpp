@@ -7,6 +7,7 @@
 
 #include <Model/COM/NMR_DLLInterfaces.h>
 
+#include <clocale>
 #include <stdexcept>
 #include <vector>
 
@@ -22,12 +23,20 @@ struct Released {
   }
 };
 
+// lib3mf's writer sets the process's locale to "C" (for its numbers) and leaves it so: Python
+// then decodes every subprocess's output as ASCII, and Blender's UI text changes with it.
+struct LocaleKept {
+  std::string saved = std::setlocale(LC_ALL, nullptr);
+  ~LocaleKept() { std::setlocale(LC_ALL, saved.c_str()); }
+};
+
 void check(LIB3MFRESULT result, const char* doing) {
   if (result != LIB3MF_OK) throw std::runtime_error(std::string("lib3mf failed to ") + doing);
 }
 
 std::string three_mf_bytes(const Mesh& solid) {
   using namespace NMR;
+  const LocaleKept locale;
   PLib3MFModel* model = nullptr;
   check(lib3mf_createmodel(&model), "create a model");
   const Released model_kept{model};

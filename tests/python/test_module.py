@@ -4,6 +4,7 @@ factorization, and the GIL released while the engine works.
 RILIEVO_MODULE_DIR=build/addon/rilievo python -m pytest tests/python   (the build tree's module)
 python -m pytest tests/python                                          (an installed wheel's)
 """
+import locale
 import os
 import re
 import sys
@@ -180,8 +181,10 @@ def test_make_printable_keeps_the_undercuts_and_writes_3mf(tmp_path):
     assert len(directed) == len(edges) and all((b, a) in directed for a, b in directed)
     solid_report = made["report"]["print"]["solid"]
     assert made["report"]["print"]["undercuts"] == "keep" and solid_report["voxel_mm"] == 0.5
+    encoding = locale.getpreferredencoding(False)
     _rilievo.write_solid(str(tmp_path / "solid.3mf"), solid, solid_faces)
     assert (tmp_path / "solid.3mf").read_bytes()[:2] == b"PK"  # a 3MF is a zip package
+    assert locale.getpreferredencoding(False) == encoding, "writing the 3MF changed the process's locale"
     with pytest.raises(ValueError, match="not a solid file"):
         _rilievo.write_solid(str(tmp_path / "solid.gltf"), solid, solid_faces)
     with pytest.raises(ValueError, match="unknown parameter"):
