@@ -91,7 +91,7 @@ class PrintRequest(Request):
                                      progress=progress, cancel=cancel)
         # Before anything enters the scene: a failed export changes nothing.
         if self.export_path:
-            engine.write_mesh(self.export_path, made["solid_vertices"], made["solid_faces"])
+            engine.write_solid(self.export_path, made["solid_vertices"], made["solid_faces"])
         if self.height_map_path:
             engine.write_height_map(self.height_map_path, made["height_map"])
         return made

@@ -91,8 +91,8 @@ def settings_annotations():
                    ("POS_X", "Along +X (left view)", "Look along +X, as the Left view does")),
             default="POS_Y"),
         "export_path": StringProperty(
-            name="Export STL", description="Make Printable also writes the solid here as binary STL (empty: do not "
-            "export)", default="", subtype="FILE_PATH"),
+            name="Export solid", description="Make Printable also writes the solid here: 3MF (.3mf) or binary STL "
+            "(.stl), by the extension (empty: do not export)", default="", subtype="FILE_PATH"),
         "height_map_path": StringProperty(
             name="Export height map", description="Make Printable also writes the height map here as a 16-bit "
             "grayscale PNG, for CNC software (empty: the image datablock only)", default="", subtype="FILE_PATH"),

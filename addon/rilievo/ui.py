@@ -97,7 +97,7 @@ class VIEW3D_PT_rilievo_make(RilievoPanel, bpy.types.Panel):
         props.draw_parameters(column, settings, "make")
         column.separator()
         column.label(text="Also write (optional)")
-        column.prop(settings, "export_path", text="STL")
+        column.prop(settings, "export_path", text="Solid")
         column.prop(settings, "height_map_path", text="PNG")
         layout.operator("rilievo.make_printable", icon="EXPORT")
 
