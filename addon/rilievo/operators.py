@@ -154,14 +154,14 @@ def height_map_image(name, pixels):
     return image
 
 
-def export_path(settings, name, extension):
-    """A path setting made absolute; refused when it does not end in `extension`."""
+def export_path(settings, name, extensions):
+    """A path setting made absolute; refused when it does not end in one of `extensions`."""
     path = getattr(settings, name)
     if not path:
         return ""
     path = bpy.path.abspath(path)
-    if os.path.splitext(path)[1].lower() != extension:
-        raise ValueError(f"'{path}' does not end in {extension}")
+    if os.path.splitext(path)[1].lower() not in extensions:
+        raise ValueError(f"'{path}' does not end in {' or '.join(extensions)}")
     return path
 
 
@@ -180,8 +180,8 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
         print_params = core.engine_params(settings, props.TABLE, scope="print", mm_per_unit=scale)
         if not print_params["base_mm"] > 0.0:
             raise ValueError("a printable solid needs a base plate: set Base above 0")
-        export = export_path(settings, "export_path", ".stl")
-        height_map = export_path(settings, "height_map_path", ".png")
+        export = export_path(settings, "export_path", (".3mf", ".stl"))
+        height_map = export_path(settings, "height_map_path", (".png",))
         settings.record()
         return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
                             scale, export, height_map)

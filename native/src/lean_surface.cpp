@@ -16,7 +16,13 @@
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 
+#include "topology.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <array>
+#include <unordered_map>
 #include <vector>
 
 namespace rilievo {
@@ -84,6 +90,35 @@ long long simplify_within(Mesh& surface, double tolerance, double above) {
   }
   surface = {vertices, faces};
   return before - static_cast<long long>(mesh.number_of_faces());
+}
+
+// A piece of the surface within half a voxel of the plane is relief lying on it, a skin thinner
+// than the printer's resolution: left in, the plate closes it on its own, a second shell of the
+// solid touching the plate without being fused to it. Such pieces go, and the plate covers where
+// they were; the points the faces keep are renumbered.
+void drop_specks(std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3i>& faces, double height) {
+  DisjointSets pieces(static_cast<int>(points.size()));
+  for (const Eigen::Vector3i& f : faces) pieces.join(f[0], f[1]), pieces.join(f[0], f[2]);
+  std::unordered_map<int, bool> speck;  // per piece's root: every vertex low so far
+  for (const Eigen::Vector3i& f : faces)
+    for (int k = 0; k < 3; ++k) {
+      const auto [slot, inserted] = speck.try_emplace(pieces.root(f[k]), true);
+      if (points[f[k]].z() > height) slot->second = false;
+    }
+  std::vector<Eigen::Vector3i> kept;
+  kept.reserve(faces.size());
+  for (const Eigen::Vector3i& f : faces)
+    if (!speck[pieces.root(f[0])]) kept.push_back(f);
+  if (kept.size() == faces.size()) return;
+  std::vector<int> renumbered(points.size(), -1);
+  std::vector<Eigen::Vector3d> used;
+  for (Eigen::Vector3i& f : kept)
+    for (int k = 0; k < 3; ++k) {
+      if (renumbered[f[k]] < 0) renumbered[f[k]] = static_cast<int>(used.size()), used.push_back(points[f[k]]);
+      f[k] = renumbered[f[k]];
+    }
+  points = std::move(used);
+  faces = std::move(kept);
 }
 
 }  // namespace rilievo

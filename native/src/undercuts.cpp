@@ -153,39 +153,6 @@ constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7}, {0, 6, 4,
 
 }  // namespace
 
-namespace {
-
-// A piece of the surface within half a voxel of the plane is relief lying on it, a skin thinner
-// than the printer's resolution: left in, the plate closes it on its own, a second shell of the
-// solid touching the plate without being fused to it. Such pieces go, and the plate covers where
-// they were; the points the faces keep are renumbered.
-void drop_specks(std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3i>& faces, double height) {
-  DisjointSets pieces(static_cast<int>(points.size()));
-  for (const Eigen::Vector3i& f : faces) pieces.join(f[0], f[1]), pieces.join(f[0], f[2]);
-  std::unordered_map<int, bool> speck;  // per piece's root: every vertex low so far
-  for (const Eigen::Vector3i& f : faces)
-    for (int k = 0; k < 3; ++k) {
-      const auto [slot, inserted] = speck.try_emplace(pieces.root(f[k]), true);
-      if (points[f[k]].z() > height) slot->second = false;
-    }
-  std::vector<Eigen::Vector3i> kept;
-  kept.reserve(faces.size());
-  for (const Eigen::Vector3i& f : faces)
-    if (!speck[pieces.root(f[0])]) kept.push_back(f);
-  if (kept.size() == faces.size()) return;
-  std::vector<int> renumbered(points.size(), -1);
-  std::vector<Eigen::Vector3d> used;
-  for (Eigen::Vector3i& f : kept)
-    for (int k = 0; k < 3; ++k) {
-      if (renumbered[f[k]] < 0) renumbered[f[k]] = static_cast<int>(used.size()), used.push_back(points[f[k]]);
-      f[k] = renumbered[f[k]];
-    }
-  points = std::move(used);
-  faces = std::move(kept);
-}
-
-}  // namespace
-
 KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
   static std::once_flag initialised;
   std::call_once(initialised, [] { openvdb::initialize(); });
@@ -197,6 +164,22 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
   if (!(relief_mm.vertices.col(2).maxCoeff() > 0.0))
     throw InputError("nothing of the relief is above the plane: there is no solid to build");
 
+  // The narrow band holds about six voxels across every square of surface a voxel wide: refused
+  // up front where that outgrows what the relief's size justifies (a model a metre wide at 0.1 mm).
+  {
+    double area = 0.0;
+    for (Eigen::Index f = 0; f < relief_mm.faces.rows(); ++f) {
+      const Eigen::Vector3d a = relief_mm.vertices.row(relief_mm.faces(f, 0)), b = relief_mm.vertices.row(relief_mm.faces(f, 1)),
+                            c = relief_mm.vertices.row(relief_mm.faces(f, 2));
+      area += 0.5 * (b - a).cross(c - a).norm();
+    }
+    constexpr double most_voxels = 2e8;  // about 4 GB with the meshing's tables
+    const double voxels = 6.0 * area / (h * h);
+    if (voxels > most_voxels)
+      throw InputError("keeping the undercuts at a resolution of " + std::to_string(resolution_mm) + " mm would take about " +
+                       std::to_string(static_cast<long long>(voxels / 1e6)) + " million voxels: choose a resolution of at least " +
+                       std::to_string(std::sqrt(6.0 * area / most_voxels)) + " mm, a smaller size, or fill the undercuts");
+  }
   Soup soup = cut_below(relief_mm, -1.5 * h);
   const int relief_faces = static_cast<int>(soup.faces.size());
   out.holes_closed = close_boundaries(soup);

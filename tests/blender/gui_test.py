@@ -482,7 +482,7 @@ def undo_each_operator(window, area, region):
     import numpy as np
     with bpy.context.temp_override(window=window, area=area, region=region):
         for operator, made, options in ((bpy.ops.rilievo.find_handles, "Suzanne_relief", {}),
-                                        (bpy.ops.rilievo.make_printable, "Suzanne_printable", {"dpi": 20.0})):
+                                        (bpy.ops.rilievo.make_printable, "Suzanne_printable", {"dpi": 20.0, "undercuts": "FILL"})):
             bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
             before = sorted(bpy.data.objects.keys())
             if operator("EXEC_DEFAULT", True, **options) != {"FINISHED"} or made not in bpy.data.objects:
