@@ -8,6 +8,8 @@
 // 40 mm relief's 2.7 M faces.
 #include "lean_surface.hpp"
 
+#include "topology.hpp"
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/repair.h>
@@ -15,9 +17,6 @@
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_filter.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
-
-#include "topology.hpp"
-
 #include <Eigen/Geometry>
 
 #include <algorithm>

@@ -151,6 +151,65 @@ Grid::Ptr distance_field(const Soup& soup, const std::vector<int>& faces, const 
 // splits its faces along the same diagonals, so neighbours' tetrahedra meet face to face.
 constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7}, {0, 6, 4, 7}, {0, 4, 5, 7}, {0, 5, 1, 7}};
 
+// Where the boundary passes through a vertex twice (two parts of the footprint meeting at a
+// point), the plate's faces there would pinch the solid: each fan of faces around it gets a vertex
+// of its own, moved `step` in the plane towards that fan, so the footprints no longer touch.
+Mesh unpinched(const Mesh& surface, double step) {
+  std::unordered_set<std::uint64_t> half_edges;
+  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
+  const Faces& faces = surface.faces;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) half_edges.insert(pack(faces(f, k), faces(f, (k + 1) % 3)));
+  std::unordered_map<int, int> leaving;  // boundary edges that start at each vertex
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (!half_edges.count(pack(faces(f, (k + 1) % 3), faces(f, k)))) ++leaving[faces(f, k)];
+  std::unordered_map<int, std::vector<Eigen::Index>> around;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (leaving.count(faces(f, k)) && leaving[faces(f, k)] > 1) around[faces(f, k)].push_back(f);
+  std::vector<Eigen::Vector3d> points;
+  for (Eigen::Index v = 0; v < surface.vertices.rows(); ++v) points.push_back(surface.vertices.row(v).transpose());
+  Faces out = faces;
+  for (const auto& [v, incident] : around) {
+    // Fans: faces around v joined across the edges from v they share.
+    DisjointSets fans(static_cast<int>(incident.size()));
+    std::unordered_map<int, int> by_neighbour;
+    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const int w = faces(incident[i], k);
+        if (w == v) continue;
+        const auto [found, added] = by_neighbour.emplace(w, i);
+        if (!added) fans.join(found->second, i);
+      }
+    std::unordered_map<int, std::pair<Eigen::Vector3d, int>> towards;  // each fan's corners' sum, count
+    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+      for (int k = 0; k < 3; ++k) {
+        auto& [sum, count] = towards[fans.root(i)];
+        if (count == 0) sum.setZero();
+        sum += points[faces(incident[i], k)], ++count;
+      }
+    const Eigen::Vector3d at = points[v];
+    bool first = true;  // the first fan keeps v itself: no vertex is left without a face
+    for (auto& [fan, direction] : towards) {
+      Eigen::Vector3d shift = direction.first / direction.second - at;
+      shift.z() = 0.0;
+      if (first) {
+        points[v] = at + step * shift.normalized();
+        first = false;
+        continue;
+      }
+      points.push_back(at + step * shift.normalized());
+      const int copy = static_cast<int>(points.size()) - 1;
+      for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+        if (fans.root(i) == fan)
+          for (int k = 0; k < 3; ++k)
+            if (out(incident[i], k) == v) out(incident[i], k) = copy;
+    }
+  }
+  return {vertices_from_rows(points), out};
+}
+
 }  // namespace
 
 KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
@@ -346,74 +405,12 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
   }
   drop_specks(points, kept, 0.5 * h);
   if (kept.empty()) throw InputError("nothing of the relief is above the plane: there is no solid to build");
-  out.surface = {vertices_from_rows(points), faces_from_rows(kept)};
+  // Unpinched before the simplification, which needs a polygon mesh (no vertex two fans share).
+  out.surface = unpinched({vertices_from_rows(points), faces_from_rows(kept)}, 0.01 * h);
   out.faces_voxelized = static_cast<long long>(kept.size());
   simplify_within(out.surface, 0.25 * resolution_mm, least);
   return out;
 }
-
-namespace {
-
-// Where the boundary passes through a vertex twice (two parts of the footprint meeting at a
-// point), the plate's faces there would pinch the solid: each fan of faces around it gets a vertex
-// of its own, moved `step` in the plane towards that fan, so the footprints no longer touch.
-Mesh unpinched(const Mesh& surface, double step) {
-  std::unordered_set<std::uint64_t> half_edges;
-  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
-  const Faces& faces = surface.faces;
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) half_edges.insert(pack(faces(f, k), faces(f, (k + 1) % 3)));
-  std::unordered_map<int, int> leaving;  // boundary edges that start at each vertex
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (!half_edges.count(pack(faces(f, (k + 1) % 3), faces(f, k)))) ++leaving[faces(f, k)];
-  std::unordered_map<int, std::vector<Eigen::Index>> around;
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (leaving.count(faces(f, k)) && leaving[faces(f, k)] > 1) around[faces(f, k)].push_back(f);
-  std::vector<Eigen::Vector3d> points;
-  for (Eigen::Index v = 0; v < surface.vertices.rows(); ++v) points.push_back(surface.vertices.row(v).transpose());
-  Faces out = faces;
-  for (const auto& [v, incident] : around) {
-    // Fans: faces around v joined across the edges from v they share.
-    DisjointSets fans(static_cast<int>(incident.size()));
-    std::unordered_map<int, int> by_neighbour;
-    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-      for (int k = 0; k < 3; ++k) {
-        const int w = faces(incident[i], k);
-        if (w == v) continue;
-        const auto [found, added] = by_neighbour.emplace(w, i);
-        if (!added) fans.join(found->second, i);
-      }
-    std::unordered_map<int, std::pair<Eigen::Vector3d, int>> towards;  // each fan's corners' sum, count
-    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-      for (int k = 0; k < 3; ++k) {
-        auto& [sum, count] = towards[fans.root(i)];
-        if (count == 0) sum.setZero();
-        sum += points[faces(incident[i], k)], ++count;
-      }
-    const Eigen::Vector3d at = points[v];
-    bool first = true;  // the first fan keeps v itself: no vertex is left without a face
-    for (auto& [fan, direction] : towards) {
-      Eigen::Vector3d shift = direction.first / direction.second - at;
-      shift.z() = 0.0;
-      if (first) {
-        points[v] = at + step * shift.normalized();
-        first = false;
-        continue;
-      }
-      points.push_back(at + step * shift.normalized());
-      const int copy = static_cast<int>(points.size()) - 1;
-      for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-        if (fans.root(i) == fan)
-          for (int k = 0; k < 3; ++k)
-            if (out(incident[i], k) == v) out(incident[i], k) = copy;
-    }
-  }
-  return {vertices_from_rows(points), out};
-}
-
-}  // namespace
 
 Mesh kept_top(const KeptSurface& kept, const std::vector<std::uint8_t>& cells, const std::vector<double>& x,
               const std::vector<double>& y) {
@@ -424,7 +421,7 @@ Mesh kept_top(const KeptSurface& kept, const std::vector<std::uint8_t>& cells, c
     const int j = static_cast<int>(std::upper_bound(y.begin(), y.end(), py) - y.begin()) - 1;
     return cells[static_cast<size_t>(std::min(j, cy - 1)) * cx + std::min(i, cx - 1)] != 0;
   };
-  const Mesh surface = unpinched(kept.surface, 0.01 * kept.voxel_mm);
+  const Mesh& surface = kept.surface;
   // The plane's points: where the kept surface meets it, then the outline's corners.
   std::vector<Eigen::Vector2d> points;
   std::vector<int> surface_vertex;

@@ -13,7 +13,8 @@ namespace rilievo {
 struct KeptSurface {
   // The relief's solid above the plane z = 0, its surface closed everywhere but on the plane:
   // the faces it had there are left out, and the edges that bounded them lie at z = 0 exactly.
-  // Outward, manifold, every vertex at z >= 0; simplified within a quarter of the resolution.
+  // Outward, manifold, no vertex where two footprints meet, every vertex at z >= 0; simplified
+  // within a quarter of the resolution.
   Mesh surface;
   long long faces_voxelized = 0;  // before the simplification
   double voxel_mm = 0.0;
