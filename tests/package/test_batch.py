@@ -163,13 +163,16 @@ def test_a_rerun_skips_everything_and_says_so_and_redoes_only_what_changed(tmp_p
 
 def reliefs_under(process):
     """The `rilievo` engines making a relief (not the command's own check of its options, nor an
-    inspection's dry run) among a process's descendants."""
+    inspection's dry run) among a process's descendants, each with the model it reads. A process
+    seen as it starts or ends has no arguments yet or any more, and is left for the next look."""
     engine = str(rilievo.cli_path())
     found = []
     for child in process.children(recursive=True):
         try:
-            if child.exe() == engine and child.ppid() != process.pid and "--dry-run" not in child.cmdline():
-                found.append(child)
+            arguments = child.cmdline()
+            if (child.exe() == engine and child.ppid() != process.pid and len(arguments) > 1
+                    and "--dry-run" not in arguments):
+                found.append((child, os.path.basename(arguments[1])))
         except psutil.Error:
             continue
     return found
@@ -190,10 +193,10 @@ def test_a_worker_killed_mid_run_costs_only_its_tasks_and_leaves_every_output_co
         for _ in range(POLLS):
             try:
                 # Stopped before the worker is killed, so the kill lands while this engine is at work.
-                engine = next(iter(reliefs_under(parent)), None)
+                engine, cut_short = next(iter(reliefs_under(parent)), (None, None))
                 if engine is not None:
                     engine.suspend()
-                    cut_short, worker = os.path.basename(engine.cmdline()[1]), engine.parent()
+                    worker = engine.parent()
                     break
             except psutil.NoSuchProcess:  # it ended between the look and the stop
                 pass
