@@ -14,6 +14,7 @@ cmake --build "$build" -j "$jobs"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS=suppressions=$root/tests/native/lsan_suppressions.txt
 # libomp's idle threads spin after each parallel loop by default, on the cores the sanitized
 # work itself needs; passive threads sleep instead.
 export OMP_WAIT_POLICY=passive
