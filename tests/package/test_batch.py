@@ -12,40 +12,20 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import psutil
 import pytest
 from PIL import Image
 
 import rilievo
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+from shapes import bumps, two_parts  # noqa: E402
+
 COMMAND = shutil.which("rilievo-batch")
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 FRONT_END = os.path.join(ROOT, "scripts", "batch_reliefs.py")
 POLLS = 1200           # at most this many looks, POLL seconds apart, for something to happen
 POLL = 0.05
-
-
-def bumps(cells, shift=0.0):
-    """A bumpy height field over a flat back: 2 (cells + 1)² vertices."""
-    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1))
-    z = 0.3 * np.exp(-4 * (x ** 2 + y ** 2)) + 0.05 * np.sin(6 * x + shift) * np.cos(5 * y)
-    top = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-    vertices = np.vstack([top, top * [1, 1, 0] - [0, 0, 0.2]])
-    n = top.shape[0]
-    faces = []
-    for j in range(cells):
-        for i in range(cells):
-            a = j * (cells + 1) + i
-            b, c, d = a + 1, a + cells + 1, a + cells + 2
-            faces += [(a, b, d), (a, d, c), (n + a, n + d, n + b), (n + a, n + c, n + d)]
-    return vertices, np.array(faces, dtype=np.int64)
-
-
-def two_parts(cells):
-    """Two bump fields side by side: a model of two parts."""
-    v, f = bumps(cells)
-    return np.vstack([v - [1.2, 0, 0], v + [1.2, 0, 0]]), np.vstack([f, f + len(v)])
 
 
 def catalogue(folder, sizes=(10, 14, 18), broken=True):

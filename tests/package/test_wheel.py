@@ -15,25 +15,11 @@ import pytest
 import rilievo
 
 sys.path.insert(0, os.path.dirname(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 import elf_deps  # noqa: E402
+from shapes import bumps  # noqa: E402
 
 SITE = sysconfig.get_paths()["purelib"]
-
-
-def bumps(cells=30):
-    """A bumpy height field over a flat back, as one closed-ish triangle mesh."""
-    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1))
-    z = 0.3 * np.exp(-4 * (x ** 2 + y ** 2)) + 0.05 * np.sin(6 * x) * np.cos(5 * y)
-    top = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-    vertices = np.vstack([top, top * [1, 1, 0] - [0, 0, 0.2]])
-    n = top.shape[0]
-    faces = []
-    for j in range(cells):
-        for i in range(cells):
-            a = j * (cells + 1) + i
-            b, c, d = a + 1, a + cells + 1, a + cells + 2
-            faces += [(a, b, d), (a, d, c), (n + a, n + d, n + b), (n + a, n + c, n + d)]
-    return vertices, np.array(faces, dtype=np.int64)
 
 
 def test_the_installed_package_is_imported_with_its_api_and_stubs():
@@ -48,7 +34,7 @@ def test_the_installed_package_is_imported_with_its_api_and_stubs():
 
 
 def test_a_relief_a_resolve_and_a_printable_solid(tmp_path):
-    vertices, faces = bumps()
+    vertices, faces = bumps(30)
     relief = rilievo.make_relief(vertices, faces, alpha=0.5)
     assert relief["vertices"].shape == vertices.shape and relief["report"]["params"]["alpha"] == 0.5
     solver = rilievo.ReliefSolver(vertices, faces)

@@ -19,22 +19,7 @@ if os.environ.get("RILIEVO_MODULE_DIR"):
 else:
     from rilievo import _rilievo  # noqa: E402
 
-
-def bumps(cells=40):
-    """A closed-ish test shape: a bumpy height field over a flat back, as one triangle mesh."""
-    x, y = np.meshgrid(np.linspace(-1, 1, cells + 1), np.linspace(-1, 1, cells + 1))
-    z = 0.3 * np.exp(-4 * (x ** 2 + y ** 2)) + 0.05 * np.sin(6 * x) * np.cos(5 * y)
-    top = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-    bottom = top * [1, 1, 0] - [0, 0, 0.2]
-    vertices = np.vstack([top, bottom])
-    n = top.shape[0]
-    faces = []
-    for j in range(cells):
-        for i in range(cells):
-            a = j * (cells + 1) + i
-            b, c, d = a + 1, a + cells + 1, a + cells + 2
-            faces += [(a, b, d), (a, d, c), (n + a, n + d, n + b), (n + a, n + c, n + d)]
-    return vertices, np.array(faces, dtype=np.int64)
+from shapes import bumps  # noqa: E402
 
 
 def test_relief_arrays_and_report():
@@ -299,7 +284,7 @@ def test_memory_that_runs_out_is_a_memory_error_naming_the_stage(tmp_path):
     script.write_text(
         "import os, sys\n"
         f"sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
-        "from test_module import _rilievo, bumps\n"  # the same module as this test's
+        "from test_module import _rilievo, bumps\n"  # the same module and mesh as this test's
         "vertices, faces = bumps(140)\n"
         "os.environ['RILIEVO_FAIL_ALLOCATIONS_ABOVE_MB'] = '8'\n"
         "try:\n"
