@@ -6,6 +6,7 @@ with its sub-panels after the run (SCREENSHOT), and a run in progress showing it
 xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate SAMPLE --python gui_test.py -- --zip ZIP --screenshot PNG
 """
 import argparse
+import functools
 import os
 import sys
 import time
@@ -46,50 +47,62 @@ def finish():
     os._exit(1 if state["failures"] else 0)
 
 
+def ends_the_test_on_error(doing):
+    """For a timer step: an exception fails the test as `doing` and ends it. Blender only prints
+    what escapes a timer, and the window would wait on with nothing left to run."""
+    def guard(step):
+        @functools.wraps(step)
+        def guarded(*arguments):
+            try:
+                return step(*arguments)
+            except Exception:
+                traceback.print_exc()
+                fail(doing)
+                finish()
+        return guarded
+    return guard
+
+
+@ends_the_test_on_error("setting up the window")
 def start():
-    try:
-        bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
-        bpy.ops.preferences.addon_enable(module="rilievo")
-        window, area, region = view3d()
-        area.spaces.active.show_region_ui = True
-        sidebar = next(r for r in area.regions if r.type == "UI")
-        if hasattr(sidebar, "active_panel_category"):  # 4.x
-            sidebar.active_panel_category = "Rilievo"
-        else:  # 3.4 has no API for it: click down the tab column until the Rilievo panel draws
-            state["tab_x"] = sidebar.x + sidebar.width - 10
-            state["tab_y"] = sidebar.y + sidebar.height - 8
-            state["tab_bottom"] = sidebar.y
-        panel = bpy.types.VIEW3D_PT_rilievo
-        original_draw = panel.draw
+    bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
+    bpy.ops.preferences.addon_enable(module="rilievo")
+    window, area, region = view3d()
+    area.spaces.active.show_region_ui = True
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    if hasattr(sidebar, "active_panel_category"):  # 4.x
+        sidebar.active_panel_category = "Rilievo"
+    else:  # 3.4 has no API for it: click down the tab column until the Rilievo panel draws
+        state["tab_x"] = sidebar.x + sidebar.width - 10
+        state["tab_y"] = sidebar.y + sidebar.height - 8
+        state["tab_bottom"] = sidebar.y
+    panel = bpy.types.VIEW3D_PT_rilievo
+    original_draw = panel.draw
 
-        def draw(self, context):
-            state["panel_drawn"] = True
-            original_draw(self, context)
+    def draw(self, context):
+        state["panel_drawn"] = True
+        original_draw(self, context)
 
-        panel.draw = draw
-        ui = sys.modules["rilievo.ui"]
-        original_progress = ui.draw_progress
+    panel.draw = draw
+    ui = sys.modules["rilievo.ui"]
+    original_progress = ui.draw_progress
 
-        def draw_progress(layout, job):
-            state.setdefault("progress_drawn", []).append(
-                (time.monotonic(), "stopping" if job.stopped_at else job.progress.text(time.monotonic())))
-            original_progress(layout, job)
+    def draw_progress(layout, job):
+        state.setdefault("progress_drawn", []).append(
+            (time.monotonic(), "stopping" if job.stopped_at else job.progress.text(time.monotonic())))
+        original_progress(layout, job)
 
-        ui.draw_progress = draw_progress
-        source = bpy.data.objects["Suzanne"]
-        bpy.context.view_layer.objects.active = source
-        source.select_set(True)
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            result = bpy.ops.rilievo.make_relief("INVOKE_DEFAULT")
-        if result != {"RUNNING_MODAL"}:
-            fail(f"the panel's Make Relief should run modal in the UI, it returned {result}")
-            finish()
-        state["started"] = time.monotonic()
-        bpy.app.timers.register(open_tab, first_interval=0.3)
-    except Exception:
-        traceback.print_exc()
-        fail("setting up the window")
+    ui.draw_progress = draw_progress
+    source = bpy.data.objects["Suzanne"]
+    bpy.context.view_layer.objects.active = source
+    source.select_set(True)
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        result = bpy.ops.rilievo.make_relief("INVOKE_DEFAULT")
+    if result != {"RUNNING_MODAL"}:
+        fail(f"the panel's Make Relief should run modal in the UI, it returned {result}")
         finish()
+    state["started"] = time.monotonic()
+    bpy.app.timers.register(open_tab, first_interval=0.3)
 
 
 def open_tab():
@@ -168,87 +181,67 @@ def take_screenshot(path):
     return os.path.exists(path) and os.path.getsize(path) > 10000
 
 
+@ends_the_test_on_error("making the viewport full-screen")
 def screenshot():
     """The viewport made full-screen (Ctrl+Space), so the sidebar has the window's height for the
     panel and its sub-panels, then back."""
-    try:
-        window, area, region = view3d()
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.screen.screen_full_area()
-        bpy.app.timers.register(screenshot_full_area, first_interval=1.0)
-    except Exception:
-        traceback.print_exc()
-        fail("making the viewport full-screen")
-        finish()
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screen_full_area()
+    bpy.app.timers.register(screenshot_full_area, first_interval=1.0)
 
 
+@ends_the_test_on_error("taking the screenshot")
 def screenshot_full_area():
-    try:
-        if not take_screenshot(os.path.abspath(args.screenshot)):
-            fail("no screenshot written")
-        else:
-            passed(f"screenshot {args.screenshot}")
-        # The lower sub-panels (Last Relief, Advanced), the sidebar scrolled as a wheel scrolls it.
-        window, area, _ = view3d()
-        sidebar = next(r for r in area.regions if r.type == "UI")
-        x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
-        window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-        for _ in range(25):
-            window.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
-        bpy.app.timers.register(screenshot_scrolled, first_interval=1.0)
-    except Exception:
-        traceback.print_exc()
-        fail("taking the screenshot")
-        finish()
+    if not take_screenshot(os.path.abspath(args.screenshot)):
+        fail("no screenshot written")
+    else:
+        passed(f"screenshot {args.screenshot}")
+    # The lower sub-panels (Last Relief, Advanced), the sidebar scrolled as a wheel scrolls it.
+    window, area, _ = view3d()
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+    window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+    for _ in range(25):
+        window.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    bpy.app.timers.register(screenshot_scrolled, first_interval=1.0)
 
 
+@ends_the_test_on_error("taking the screenshot")
 def screenshot_scrolled():
-    try:
-        lower = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_lower.png"
-        if not take_screenshot(lower):
-            fail("no screenshot of the lower sub-panels")
-        else:
-            passed(f"screenshot of the lower sub-panels {lower}")
-        window, area, region = view3d()
-        sidebar = next(r for r in area.regions if r.type == "UI")
-        x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
-        for _ in range(25):  # back to the top, where a run shows its progress
-            window.event_simulate(type="WHEELUPMOUSE", value="PRESS", x=x, y=y)
-        bpy.app.timers.register(leave_full_area, first_interval=0.5)  # once the wheel has scrolled
-    except Exception:
-        traceback.print_exc()
-        fail("taking the screenshot")
-        finish()
+    lower = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_lower.png"
+    if not take_screenshot(lower):
+        fail("no screenshot of the lower sub-panels")
+    else:
+        passed(f"screenshot of the lower sub-panels {lower}")
+    window, area, region = view3d()
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+    for _ in range(25):  # back to the top, where a run shows its progress
+        window.event_simulate(type="WHEELUPMOUSE", value="PRESS", x=x, y=y)
+    bpy.app.timers.register(leave_full_area, first_interval=0.5)  # once the wheel has scrolled
 
 
+@ends_the_test_on_error("taking the screenshot")
 def leave_full_area():
-    try:
-        window, area, region = view3d()
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.screen.screen_full_area()
-        bpy.app.timers.register(after_screenshot, first_interval=0.5)
-    except Exception:
-        traceback.print_exc()
-        fail("taking the screenshot")
-        finish()
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screen_full_area()
+    bpy.app.timers.register(after_screenshot, first_interval=0.5)
 
 
+@ends_the_test_on_error("undoing the first relief")
 def after_screenshot():
-    try:
-        window, area, region = view3d()
-        # One undo step removes the relief and nothing else.
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.ed.undo()
-        if "Suzanne_relief" in bpy.data.objects or "Suzanne" not in bpy.data.objects:
-            fail("undo did not remove exactly the relief")
-        else:
-            passed("undo removes the relief")
-        undo_each_operator(window, area, region)
-        move_live_slider(window, area, region)
-    except Exception:
-        traceback.print_exc()
-        fail("undoing the first relief")
-        finish()
+    window, area, region = view3d()
+    # One undo step removes the relief and nothing else.
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.ed.undo()
+    if "Suzanne_relief" in bpy.data.objects or "Suzanne" not in bpy.data.objects:
+        fail("undo did not remove exactly the relief")
+    else:
+        passed("undo removes the relief")
+    undo_each_operator(window, area, region)
+    move_live_slider(window, area, region)
 
 
 def move_live_slider(window, area, region):
@@ -319,15 +312,8 @@ def run_ended_early(how):
     window, area, region = view3d()
     step = {"name": "start"}
 
+    @ends_the_test_on_error(f"ending a run early by {how}")
     def tick():
-        try:
-            return advance()
-        except Exception:
-            traceback.print_exc()
-            fail(f"ending a run early by {how}")
-            finish()
-
-    def advance():
         nonlocal window, area, region  # a reloaded file brings its own
         if step["name"] == "start":
             step["objects"] = sorted(bpy.data.objects.keys())
