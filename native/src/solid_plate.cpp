@@ -2,6 +2,8 @@
 // flat plane; its top, walls and back are flat, so each is what its outline needs and no more.
 #include "solid_plate.hpp"
 
+#include "topology.hpp"
+
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
@@ -117,20 +119,10 @@ std::vector<Eigen::Vector3i> triangulate_region(const std::vector<Eigen::Vector2
 }
 
 Mesh close_with_plate(const Mesh& top, double base_mm) {
-  std::unordered_set<std::uint64_t> half_edges;
-  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
-  for (Eigen::Index f = 0; f < top.faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) half_edges.insert(pack(top.faces(f, k), top.faces(f, (k + 1) % 3)));
   // The boundary, as the top's faces run along it, and a twin at −base for each of its vertices.
+  const std::vector<std::array<int, 2>> boundary = boundary_edges(top.faces);
   std::map<int, int> twin;
-  std::vector<std::array<int, 2>> boundary;
-  for (Eigen::Index f = 0; f < top.faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = top.faces(f, k), b = top.faces(f, (k + 1) % 3);
-      if (half_edges.count(pack(b, a))) continue;
-      boundary.push_back({a, b});
-      twin.emplace(a, 0), twin.emplace(b, 0);
-    }
+  for (const auto& [a, b] : boundary) twin.emplace(a, 0), twin.emplace(b, 0);
   const Eigen::Index n = top.vertices.rows();
   Vertices vertices(n + static_cast<Eigen::Index>(twin.size()), 3);
   vertices.topRows(n) = top.vertices;

@@ -1,7 +1,9 @@
 #include "topology.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <numeric>
+#include <unordered_set>
 
 namespace rilievo {
 
@@ -78,6 +80,21 @@ PartLabels label_parts(int vertex_count, const Faces& faces) {
       sets.join(a, b);
     }
   return labels_of(sets, on_edge);
+}
+
+std::vector<std::array<int, 2>> boundary_edges(const Faces& faces) {
+  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
+  std::unordered_set<std::uint64_t> half_edges;
+  half_edges.reserve(3 * static_cast<size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) half_edges.insert(pack(faces(f, k), faces(f, (k + 1) % 3)));
+  std::vector<std::array<int, 2>> boundary;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = faces(f, k), b = faces(f, (k + 1) % 3);
+      if (!half_edges.count(pack(b, a))) boundary.push_back({a, b});
+    }
+  return boundary;
 }
 
 std::vector<int> sorted_unique(std::vector<int> indices) {

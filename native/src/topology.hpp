@@ -2,6 +2,7 @@
 // Vertex adjacency and part labels: the combinatorial facts every stage shares.
 #include <rilievo/mesh.hpp>
 
+#include <array>
 #include <vector>
 
 namespace rilievo {
@@ -41,6 +42,10 @@ struct PartLabels {
 };
 
 PartLabels label_parts(int vertex_count, const Faces& faces);
+
+// The edges no other face runs back along, each as its face runs it (a to b), in the order of the
+// faces: a surface's boundary, where a solid's walls and plate meet it.
+std::vector<std::array<int, 2>> boundary_edges(const Faces& faces);
 
 // The indices sorted, each once: how every stage keeps a vertex set.
 std::vector<int> sorted_unique(std::vector<int> indices);

@@ -155,15 +155,9 @@ constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7}, {0, 6, 4,
 // point), the plate's faces there would pinch the solid: each fan of faces around it gets a vertex
 // of its own, moved `step` in the plane towards that fan, so the footprints no longer touch.
 Mesh unpinched(const Mesh& surface, double step) {
-  std::unordered_set<std::uint64_t> half_edges;
-  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
   const Faces& faces = surface.faces;
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) half_edges.insert(pack(faces(f, k), faces(f, (k + 1) % 3)));
   std::unordered_map<int, int> leaving;  // boundary edges that start at each vertex
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (!half_edges.count(pack(faces(f, (k + 1) % 3), faces(f, k)))) ++leaving[faces(f, k)];
+  for (const auto& [a, b] : boundary_edges(faces)) ++leaving[a];
   std::unordered_map<int, std::vector<Eigen::Index>> around;
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
     for (int k = 0; k < 3; ++k)
@@ -368,7 +362,9 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
     if (!(points[f[0]].z() == 0.0 && points[f[1]].z() == 0.0 && points[f[2]].z() == 0.0)) kept.push_back(f);
   // Where the solid touches the plane from above, along an edge of faces kept on both sides or
   // at a vertex that bounds none of the faces left out, it would touch the plate: such an edge
-  // gets a midpoint and such a vertex is lifted, a hundredth of a voxel.
+  // gets a midpoint and such a vertex is lifted, a hundredth of a voxel; a vertex two fans share
+  // is parted by as much.
+  const double lift = 0.01 * h;
   {
     std::unordered_set<std::uint64_t> half_edges;
     const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
@@ -384,7 +380,7 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
         auto found = midpoint.find(edge);
         if (found == midpoint.end()) {
           Eigen::Vector3d m = 0.5 * (points[a] + points[b]);
-          m.z() = 0.01 * h;
+          m.z() = lift;
           points.push_back(m);
           found = midpoint.emplace(edge, static_cast<int>(points.size()) - 1).first;
         }
@@ -392,21 +388,16 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
         kept.emplace_back(found->second, b, c);
         break;  // a face has at most one such edge: three vertices on the plane would have left it out
       }
-    half_edges.clear();  // the split faces' edges
-    for (const Eigen::Vector3i& f : kept)
-      for (int k = 0; k < 3; ++k) half_edges.insert(pack(f[k], f[(k + 1) % 3]));
-    std::unordered_set<int> bounding;
+    std::unordered_set<int> bounding;  // of the faces as split
+    for (const auto& [a, b] : boundary_edges(faces_from_rows(kept))) bounding.insert(a), bounding.insert(b);
     for (const Eigen::Vector3i& f : kept)
       for (int k = 0; k < 3; ++k)
-        if (!half_edges.count(pack(f[(k + 1) % 3], f[k]))) bounding.insert(f[k]), bounding.insert(f[(k + 1) % 3]);
-    for (const Eigen::Vector3i& f : kept)
-      for (int k = 0; k < 3; ++k)
-        if (points[f[k]].z() == 0.0 && !bounding.count(f[k])) points[f[k]].z() = 0.01 * h;
+        if (points[f[k]].z() == 0.0 && !bounding.count(f[k])) points[f[k]].z() = lift;
   }
   drop_specks(points, kept, 0.5 * h);
   if (kept.empty()) throw InputError("nothing of the relief is above the plane: there is no solid to build");
   // Unpinched before the simplification, which needs a polygon mesh (no vertex two fans share).
-  out.surface = unpinched({vertices_from_rows(points), faces_from_rows(kept)}, 0.01 * h);
+  out.surface = unpinched({vertices_from_rows(points), faces_from_rows(kept)}, lift);
   out.faces_voxelized = static_cast<long long>(kept.size());
   simplify_within(out.surface, 0.25 * resolution_mm, least);
   return out;
@@ -440,17 +431,8 @@ Mesh kept_top(const KeptSurface& kept, const std::vector<std::uint8_t>& cells, c
     return found->second;
   };
   // The edges that bounded the faces left out, where the plane takes over, as the kept faces run along them.
-  std::unordered_set<std::uint64_t> half_edges;
-  const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
-  const Faces& kept_faces = surface.faces;
-  for (Eigen::Index f = 0; f < kept_faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) half_edges.insert(pack(kept_faces(f, k), kept_faces(f, (k + 1) % 3)));
   std::vector<std::array<int, 2>> edges;
-  for (Eigen::Index f = 0; f < kept_faces.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = kept_faces(f, k), b = kept_faces(f, (k + 1) % 3);
-      if (!half_edges.count(pack(b, a))) edges.push_back({point_of(a), point_of(b)});
-    }
+  for (const auto& [a, b] : boundary_edges(surface.faces)) edges.push_back({point_of(a), point_of(b)});
   const int first_corner = static_cast<int>(points.size());
   for (const Loop& loop : cell_outline(cells, x, y)) {
     const int start = static_cast<int>(points.size());
