@@ -181,6 +181,17 @@ def take_screenshot(path):
     return os.path.exists(path) and os.path.getsize(path) > 10000
 
 
+def scroll_sidebar(wheel):
+    """The sidebar scrolled as a mouse wheel (WHEELDOWNMOUSE or WHEELUPMOUSE) over it scrolls it,
+    as far as it goes."""
+    window, area, _ = view3d()
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
+    window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
+    for _ in range(25):
+        window.event_simulate(type=wheel, value="PRESS", x=x, y=y)
+
+
 @ends_the_test_on_error("making the viewport full-screen")
 def screenshot():
     """The viewport made full-screen (Ctrl+Space), so the sidebar has the window's height for the
@@ -197,13 +208,7 @@ def screenshot_full_area():
         fail("no screenshot written")
     else:
         passed(f"screenshot {args.screenshot}")
-    # The lower sub-panels (Last Relief, Advanced), the sidebar scrolled as a wheel scrolls it.
-    window, area, _ = view3d()
-    sidebar = next(r for r in area.regions if r.type == "UI")
-    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
-    window.event_simulate(type="MOUSEMOVE", value="NOTHING", x=x, y=y)
-    for _ in range(25):
-        window.event_simulate(type="WHEELDOWNMOUSE", value="PRESS", x=x, y=y)
+    scroll_sidebar("WHEELDOWNMOUSE")  # to the lower sub-panels (Last Relief, Advanced)
     bpy.app.timers.register(screenshot_scrolled, first_interval=1.0)
 
 
@@ -214,11 +219,7 @@ def screenshot_scrolled():
         fail("no screenshot of the lower sub-panels")
     else:
         passed(f"screenshot of the lower sub-panels {lower}")
-    window, area, region = view3d()
-    sidebar = next(r for r in area.regions if r.type == "UI")
-    x, y = sidebar.x + sidebar.width // 2, sidebar.y + sidebar.height // 2
-    for _ in range(25):  # back to the top, where a run shows its progress
-        window.event_simulate(type="WHEELUPMOUSE", value="PRESS", x=x, y=y)
+    scroll_sidebar("WHEELUPMOUSE")  # back to the top, where a run shows its progress
     bpy.app.timers.register(leave_full_area, first_interval=0.5)  # once the wheel has scrolled
 
 
