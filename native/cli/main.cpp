@@ -232,6 +232,9 @@ int main(int argc, char** argv) {
       for (const std::string& picture :
            named("drawing the previews", 0.0, [&] { return rilievo::write_previews(preview_prefix, mesh, relief); }))
         if (!quiet) std::fprintf(stderr, "rilievo: preview       %s\n", picture.c_str());
+    if (!quiet && printable && printable->margin_mm > print.margin_mm)
+      std::fprintf(stderr, "rilievo: margin        %.3g mm, not the %.3g mm asked: the plate reaches past the kept undercuts\n",
+                   printable->margin_mm, print.margin_mm);
     if (!quiet)
       std::fprintf(stderr, "rilievo: %-13s %8.3f s  (%d back handles, %d attaching, %d connection)\n", "total",
                    relief.total_seconds, static_cast<int>(relief.handles.back.size()),

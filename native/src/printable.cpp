@@ -59,6 +59,21 @@ void validate_print_params(const PrintParams& p) {
   require(!(p.dpi && p.samples), "give dpi or a sample count, not both");
 }
 
+namespace {
+
+// The front's sample spacing for a plate `width` × `height` mm.
+double sample_step(double width, double height, const PrintParams& params) {
+  return params.dpi ? 25.4 / *params.dpi : std::max(width, height) / (params.samples.value_or(512) - 1);
+}
+
+}  // namespace
+
+double plate_margin_mm(const Mesh& relief_mm, const PrintParams& params) {
+  if (params.undercuts != Undercuts::Keep || params.base_mm <= 0.0) return params.margin_mm;
+  const Eigen::Vector3d extent = relief_mm.vertices.colwise().maxCoeff() - relief_mm.vertices.colwise().minCoeff();
+  return std::max(params.margin_mm, 3.0 * params.resolution_mm + 3.0 * sample_step(extent.x(), extent.y(), params));
+}
+
 DepthFit fit_depth(ReliefSolver& solver, double depth) {
   require(std::isfinite(depth) && depth > 0.0, "the depth must be a positive number");
   if (solver.relief().params.output_frame != OutputFrame::Relief)
@@ -101,16 +116,18 @@ struct FrontSamples {
   std::vector<double> height;     // above the plane, 0 where nothing of the relief is
   std::vector<std::uint8_t> above;  // the relief covers this sample at or above the plane
   double step = 0.0;
+  double margin = 0.0;  // the plate's reach beyond the relief
   size_t at(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
 };
 
 FrontSamples sample_front(const Mesh& relief, const PrintParams& params) {
   const Eigen::Vector3d lo = relief.vertices.colwise().minCoeff(), hi = relief.vertices.colwise().maxCoeff();
-  const double margin = params.margin_mm;
+  FrontSamples s;
+  s.margin = plate_margin_mm(relief, params);
+  const double margin = s.margin;
   const double width = hi.x() - lo.x() + 2.0 * margin, height = hi.y() - lo.y() + 2.0 * margin;
   require(width > 0.0 && height > 0.0, "the relief has no extent across the view to build a plate on");
-  FrontSamples s;
-  s.step = params.dpi ? 25.4 / *params.dpi : std::max(width, height) / (params.samples.value_or(512) - 1);
+  s.step = sample_step(width, height, params);
   const double nx = std::ceil(width / s.step - 1e-9) + 1.0, ny = std::ceil(height / s.step - 1e-9) + 1.0;
   require(nx * ny <= 64e6, "the plate needs " + number(nx * ny) + " samples at this resolution, more than 64 million: "
                            "lower the dpi");
@@ -169,7 +186,7 @@ std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& 
     for (int j = s.ny - 1; j >= 0; --j)
       for (int i = s.nx - 1; i >= 0; --i)
         relax(i, j, 1, 0, 1.0), relax(i, j, 0, 1, 1.0), relax(i, j, 1, 1, diagonal), relax(i, j, -1, 1, diagonal);
-    const auto inside = [&](int i, int j) { return distance[s.at(i, j)] * s.step <= params.margin_mm + 1e-9 * s.step; };
+    const auto inside = [&](int i, int j) { return distance[s.at(i, j)] * s.step <= s.margin + 1e-9 * s.step; };
     for (int j = 0; j < cy; ++j)
       for (int i = 0; i < cx; ++i)
         cell[static_cast<size_t>(j) * cx + i] = inside(i, j) && inside(i + 1, j) && inside(i, j + 1) && inside(i + 1, j + 1);
@@ -289,6 +306,7 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.depth_mm = std::max(0.0, out.relief.vertices.col(2).maxCoeff());
   out.width_mm = width * out.mm_per_unit;
   out.height_mm = height * out.mm_per_unit;
+  out.margin_mm = plate_margin_mm(out.relief, print_params);
   out.result = solver.relief();
   run_stage("plate", progress, 0.0, out.result.seconds,
             [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures); });
@@ -301,7 +319,7 @@ nlohmann::json print_report(const Printable& p, const PrintParams& params) {
                            {"width_mm", p.width_mm},
                            {"height_mm", p.height_mm},
                            {"base_mm", params.base_mm},
-                           {"margin_mm", params.margin_mm},
+                           {"margin_mm", p.margin_mm},
                            {"outline", params.outline == Outline::Rectangle ? "rectangle" : "silhouette"},
                            {"undercuts", params.undercuts == Undercuts::Keep ? "keep" : "fill"},
                            {"resolution_mm", params.resolution_mm},

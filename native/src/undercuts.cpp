@@ -423,8 +423,8 @@ Mesh kept_top(const KeptSurface& kept, const std::vector<std::uint8_t>& cells, c
       const double px = surface.vertices(v, 0), py = surface.vertices(v, 1), reach = kept.voxel_mm;
       if (!(in_plate(px - reach, py - reach) && in_plate(px + reach, py - reach) && in_plate(px - reach, py + reach) &&
             in_plate(px + reach, py + reach)))
-        throw InputError("the relief reaches the plate's edge, where its undercuts cannot be kept: give a margin of "
-                         "at least the resolution (--margin-mm), or fill them (--undercuts fill)");
+        throw InputError("the relief reaches the plate's edge, where its undercuts cannot be kept: raise the margin "
+                         "(--margin-mm), or fill them (--undercuts fill)");
       points.emplace_back(px, py);
       surface_vertex.push_back(v);
     }

@@ -64,7 +64,8 @@ void expect_dimensions(const Printable& made, const PrintParams& print) {
   for (Eigen::Index k = 0; k < v.rows(); ++k)
     if (v(k, 2) < 0.0) ASSERT_EQ(v(k, 2), -print.base_mm) << "the back is not flat";
   EXPECT_NEAR(v.col(2).maxCoeff(), *print.depth, 1e-3 * *print.depth);
-  const double width = made.width_mm + 2.0 * print.margin_mm, height = made.height_mm + 2.0 * print.margin_mm;
+  EXPECT_EQ(made.margin_mm, print.margin_mm);
+  const double width = made.width_mm + 2.0 * made.margin_mm, height = made.height_mm + 2.0 * made.margin_mm;
   EXPECT_NEAR(v.col(0).maxCoeff() - v.col(0).minCoeff(), width, 1e-3 * width);
   EXPECT_NEAR(v.col(1).maxCoeff() - v.col(1).minCoeff(), height, 1e-3 * height);
   EXPECT_NEAR(made.width_mm, *print.width_mm, 1e-3 * *print.width_mm);
@@ -184,17 +185,32 @@ TEST(Solids, KeepCopesWithHolesAndNonManifoldEdges) {
   EXPECT_GT(figures.holes_closed, 10);
 }
 
-TEST(Solids, KeepNeedsAMarginOfTheResolution) {
-  PrintParams print = small_print(Undercuts::Keep);
-  print.margin_mm = 0.0;
-  try {
-    make_printable(shapes::blob(2), along_minus_z(), print);
-    ADD_FAILURE() << "a kept relief with no margin was accepted";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("margin"), std::string::npos) << error.what();
+TEST(Solids, AKeptSolidsMarginReachesPastItsUndercuts) {
+  for (const Outline outline : {Outline::Rectangle, Outline::Silhouette}) {
+    SCOPED_TRACE(outline == Outline::Rectangle ? "rectangle" : "silhouette");
+    PrintParams print = small_print(Undercuts::Keep);
+    print.margin_mm = 0.0;
+    print.outline = outline;
+    const Printable made = make_printable(shapes::figure(3), along_minus_z(), print);
+    testing::expect_printable_solid(made.solid);
+    // 3 voxels and 3 samples, the samples' spacing that of the relief's longer side.
+    const double step = std::max(made.width_mm, made.height_mm) / (*print.samples - 1);
+    EXPECT_NEAR(made.margin_mm, 3.0 * print.resolution_mm + 3.0 * step, 1e-9);
+    EXPECT_EQ(print_report(made, print)["margin_mm"], made.margin_mm);
+    if (outline == Outline::Rectangle) {  // a silhouette's plate lies within
+      print.margin_mm = made.margin_mm;
+      expect_dimensions(made, print);
+    }
   }
-  print.undercuts = Undercuts::Fill;  // a filled front may reach the plate's edge
-  testing::expect_printable_solid(make_printable(shapes::blob(2), along_minus_z(), print).solid);
+  // Filled, or with no solid: the margin asked, none here.
+  PrintParams print = small_print(Undercuts::Fill);
+  print.margin_mm = 0.0;
+  const Printable filled = make_printable(shapes::blob(2), along_minus_z(), print);
+  EXPECT_EQ(filled.margin_mm, 0.0);
+  testing::expect_printable_solid(filled.solid);
+  print.undercuts = Undercuts::Keep;
+  print.base_mm = 0.0;
+  EXPECT_EQ(make_printable(shapes::blob(2), along_minus_z(), print).margin_mm, 0.0);
 }
 
 // A command's exit code and what it printed.

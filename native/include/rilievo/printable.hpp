@@ -31,7 +31,9 @@ struct PrintParams {
   // the relief fits inside them). Without either, one input unit is one millimetre.
   std::optional<double> width_mm, height_mm;
   double base_mm = 0.0;    // plate thickness behind the plane; a solid needs one
-  double margin_mm = 0.0;  // plate beyond the relief's outline
+  // The plate's reach beyond the relief's outline; a kept solid's reaches at least as far as
+  // its undercuts need (plate_margin_mm).
+  double margin_mm = 0.0;
   Outline outline = Outline::Rectangle;
   // Sampling of the solid's front surface and of the height map: dots per inch, or samples along
   // the longer side (default 512).
@@ -44,6 +46,11 @@ struct PrintParams {
 };
 
 void validate_print_params(const PrintParams& params);
+
+// The margin a plate has: the one given, or for a solid that keeps the undercuts at least three
+// voxels and three front samples, the least that reaches a voxel past every undercut wherever the
+// outline's samples fall (about a millimetre at the default resolution and sampling).
+double plate_margin_mm(const Mesh& relief_mm, const PrintParams& params);
 
 // Re-solves `solver` on its kept factorizations for the α whose relief rises exactly `depth`
 // input units above the plane: secant steps on α within its bracket, then the last < 0.05 % by
@@ -89,6 +96,7 @@ struct Printable {
   double mm_per_unit = 1.0;
   double depth_mm = 0.0;              // the relief's height above the plane
   double width_mm = 0.0, height_mm = 0.0;  // the relief's front-view extent
+  double margin_mm = 0.0;                  // the plate's reach beyond it, as plate_margin_mm gives it
   std::optional<DepthFit> fit;
 };
 
