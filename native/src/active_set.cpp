@@ -81,37 +81,40 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
   // of d̄), so a re-solve begins where a fresh run does, ends where it does, and the kept
   // factorization of the first round serves it.
   const auto& front = location.visibility.from_front;
+  // The depths with the constraints, the guards and the raised pinned (a depth-order pin
+  // overrides a connection handle's target).
+  const auto solve_pinned = [&](Attachment& pinned) {
+    std::map<int, double> targets;
+    for (size_t k = 0; k < constraints.vertices.size(); ++k)
+      targets.emplace(constraints.vertices[k], constraints.depths[static_cast<Eigen::Index>(k)]);
+    for (const int v : pinned.guards) targets.emplace(v, 0.0);
+    for (const auto& [v, depth] : pinned.raised) targets[v] = depth;
+    pinned.fixed.clear();
+    Eigen::VectorXd fixed_values(static_cast<Eigen::Index>(targets.size()));
+    for (const auto& [v, depth] : targets) {
+      fixed_values[static_cast<Eigen::Index>(pinned.fixed.size())] = depth;
+      pinned.fixed.push_back(v);
+    }
+    pinned.depth = factorizations.solve(rhs, pinned.fixed, fixed_values);
+    if (!pinned.depth.allFinite()) throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
+  };
   Attachment result;
   if (resume) {
-    result.guards = resume->guards;
-    result.raised = resume->raised;
-    result.rounds = resume->rounds;
+    result = *resume;  // solved already, with these pins
   } else {
     std::vector<bool> is_constrained(front.size(), false);
     for (const int v : constraints.vertices) is_constrained[v] = true;
     for (size_t v = 0; v < is_constrained.size(); ++v)
       if (front[v] && location.depth[static_cast<Eigen::Index>(v)] < 0.0 && !is_constrained[v])
         result.guards.push_back(static_cast<int>(v));
+    solve_pinned(result);
   }
   struct Iterate {
     int hidden;
     Attachment attachment;
   };
   std::optional<Iterate> best;  // of the depth-order rounds: the one that hides the fewest
-  for (;;) {
-    std::map<int, double> targets;  // a depth-order pin overrides a connection handle's target
-    for (size_t k = 0; k < constraints.vertices.size(); ++k)
-      targets.emplace(constraints.vertices[k], constraints.depths[static_cast<Eigen::Index>(k)]);
-    for (const int v : result.guards) targets.emplace(v, 0.0);
-    for (const auto& [v, depth] : result.raised) targets[v] = depth;
-    result.fixed.clear();
-    Eigen::VectorXd fixed_values(static_cast<Eigen::Index>(targets.size()));
-    for (const auto& [v, depth] : targets) {
-      fixed_values[static_cast<Eigen::Index>(result.fixed.size())] = depth;
-      result.fixed.push_back(v);
-    }
-    result.depth = factorizations.solve(rhs, result.fixed, fixed_values);
-    if (!result.depth.allFinite()) throw std::runtime_error("the solve produced non-finite depths (degenerate mesh?)");
+  for (;; solve_pinned(result)) {
     std::vector<int> cut;
     for (Eigen::Index v = 0; v < result.depth.size(); ++v)
       if (front[v] && result.depth[v] < guard_depth &&
