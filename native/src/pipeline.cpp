@@ -158,9 +158,11 @@ void ReliefSolver::State::locate_model() {
 }
 
 const Pairs& ReliefSolver::State::pairs() {
-  if (!connection_pairs)
+  if (!connection_pairs) {
     connection_pairs = pending_pairs ? pending_pairs->get()
                                      : connection_handles(surface.normalized, facts.input_parts, facts.epsilon);
+    pending_pairs.reset();  // its copy of the pairs goes with it
+  }
   return *connection_pairs;
 }
 
@@ -170,6 +172,7 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
       handles = surface_handles(*given, surface, static_cast<int>(mesh.vertices.rows()));
       pairs();
     });
+    piece_counts = {};  // the artist's handles: no piece was given attaching points here
     return;
   }
   const Vertices& compressed = location.positions;
@@ -444,7 +447,6 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   try {
-    s.compress_by(s.params.locate.alpha);
     if (s.solves()) s.select_handles(handles);
     s.deform_and_finish(measure);
   } catch (...) {

@@ -346,6 +346,10 @@ TEST(Pipeline, ResolveHandlesMatchesAFreshRun) {
   const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
+  // Its report is the fresh run's too, not the automatic selection's that came before.
+  EXPECT_EQ(updated.parts.pieces, fresh.parts.pieces);
+  EXPECT_EQ(updated.parts.pieces_seen_from_back, fresh.parts.pieces_seen_from_back);
+  EXPECT_EQ(updated.parts.pieces_short, fresh.parts.pieces_short);
   // The handles did change the result.
   EXPECT_GT((updated.depth - ReliefSolver(mesh, ReliefParams{}).relief().depth).cwiseAbs().maxCoeff(),
             1e-6 * fresh.depth.cwiseAbs().maxCoeff());
