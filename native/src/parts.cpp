@@ -135,22 +135,18 @@ Eigen::VectorXd link_rhs(Eigen::Index n, const std::vector<std::pair<int, int>>&
 
 PartLabels linked_groups(const PartLabels& parts, const std::vector<std::pair<int, int>>& links,
                          const std::vector<double>& weights) {
-  std::vector<int> root(static_cast<size_t>(parts.count));
-  for (int p = 0; p < parts.count; ++p) root[p] = p;
-  const auto find = [&](int p) {
-    while (root[p] != p) p = root[p] = root[root[p]];
-    return p;
-  };
+  DisjointSets joined(parts.count);
   for (size_t k = 0; k < links.size(); ++k) {
     const int a = parts.part[links[k].first], b = parts.part[links[k].second];
-    if (weights[k] > 0.0 && a >= 0 && b >= 0) root[find(a)] = find(b);
+    if (weights[k] > 0.0 && a >= 0 && b >= 0) joined.join(a, b);
   }
   std::vector<int> label(static_cast<size_t>(parts.count), -1);
   PartLabels groups;
   for (int p = 0; p < parts.count; ++p)
-    if (label[find(p)] < 0) label[find(p)] = groups.count++;
+    if (label[joined.root(p)] < 0) label[joined.root(p)] = groups.count++;
   groups.part.resize(parts.part.size());
-  for (size_t v = 0; v < parts.part.size(); ++v) groups.part[v] = parts.part[v] < 0 ? -1 : label[find(parts.part[v])];
+  for (size_t v = 0; v < parts.part.size(); ++v)
+    groups.part[v] = parts.part[v] < 0 ? -1 : label[joined.root(parts.part[v])];
   return groups;
 }
 
