@@ -60,10 +60,8 @@ int system_rings(Method method);
 // system's analysis can start before any of its values is computed.
 LowerPattern ring_pattern(const Adjacency& adjacency, int rings);
 
-// K·M⁻¹·K + λ·K and its right-hand side K·M⁻¹·div g + λ·div g.
+// K·M⁻¹·K + λ·K (its right-hand side: AttachmentSystem::rhs).
 SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight);
-Eigen::VectorXd bilaplacian_rhs(const SparseMatrix& stiffness, const Eigen::VectorXd& mass,
-                                const Eigen::VectorXd& divergence, double gradient_weight);
 
 // The pattern with the pairs' entries added (links between parts that share no edge).
 LowerPattern with_pairs(const LowerPattern& pattern, const std::vector<std::pair<int, int>>& pairs);
