@@ -126,11 +126,9 @@ Mesh close_with_plate(const Mesh& top, double base_mm) {
   const Eigen::Index n = top.vertices.rows();
   Vertices vertices(n + static_cast<Eigen::Index>(twin.size()), 3);
   vertices.topRows(n) = top.vertices;
-  std::vector<Eigen::Vector2d> outline;
-  std::map<int, int> outline_index;
+  std::vector<Eigen::Vector2d> outline;  // the twins in order: twin n + k is outline point k
   for (auto& [vertex, below] : twin) {
     below = static_cast<int>(n + outline.size());
-    outline_index[vertex] = static_cast<int>(outline.size());
     vertices.row(below) << top.vertices(vertex, 0), top.vertices(vertex, 1), -base_mm;
     outline.emplace_back(top.vertices(vertex, 0), top.vertices(vertex, 1));
   }
@@ -141,7 +139,7 @@ Mesh close_with_plate(const Mesh& top, double base_mm) {
   for (const auto& [a, b] : boundary) {
     faces.emplace_back(b, a, twin[a]);
     faces.emplace_back(b, twin[a], twin[b]);
-    outline_edges.push_back({outline_index[a], outline_index[b]});
+    outline_edges.push_back({twin[a] - static_cast<int>(n), twin[b] - static_cast<int>(n)});
   }
   for (const Eigen::Vector3i& t : triangulate_region(outline, outline_edges))
     faces.emplace_back(static_cast<int>(n) + t[0], static_cast<int>(n) + t[2], static_cast<int>(n) + t[1]);

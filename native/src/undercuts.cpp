@@ -370,6 +370,11 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
     const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
     for (const Eigen::Vector3i& f : kept)
       for (int k = 0; k < 3; ++k) half_edges.insert(pack(f[k], f[(k + 1) % 3]));
+    // The boundary's vertices; the splits below are of edges faces share, so they stay as they are.
+    std::unordered_set<int> bounding;
+    for (const Eigen::Vector3i& f : kept)
+      for (int k = 0; k < 3; ++k)
+        if (!half_edges.count(pack(f[(k + 1) % 3], f[k]))) bounding.insert(f[k]), bounding.insert(f[(k + 1) % 3]);
     std::unordered_map<std::uint64_t, int> midpoint;
     const size_t before_split = kept.size();
     for (size_t f = 0; f < before_split; ++f)
@@ -388,8 +393,6 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
         kept.emplace_back(found->second, b, c);
         break;  // a face has at most one such edge: three vertices on the plane would have left it out
       }
-    std::unordered_set<int> bounding;  // of the faces as split
-    for (const auto& [a, b] : boundary_edges(faces_from_rows(kept))) bounding.insert(a), bounding.insert(b);
     for (const Eigen::Vector3i& f : kept)
       for (int k = 0; k < 3; ++k)
         if (points[f[k]].z() == 0.0 && !bounding.count(f[k])) points[f[k]].z() = lift;
