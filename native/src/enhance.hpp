@@ -42,7 +42,8 @@ FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& face
 
 // The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
 // detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's
-// alone), so that a change of β redoes only the rotation.
+// alone), so that a change of β at the compression last enhanced redoes only the rotation. (The
+// depth fit ends at a compression of its own, so a re-solve from α makes the normals again.)
 class Enhancer {
  public:
   // `surface` and `face_sign` (surface.hpp) must outlive it.

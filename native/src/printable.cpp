@@ -1,11 +1,11 @@
 // Exact depth, physical size, the plate solid and the height map.
 //
-// The solid is the relief's front envelope — its highest surface above each point of the plane,
-// sampled on a regular grid — over the plate's outline, closed by vertical walls and a flat back
-// at −T. Built that way it is closed, manifold and free of self-intersections whatever the
-// relief's own mesh is (open, multi-part, overlapping parts), which a Boolean union of the raw
-// relief with a slab cannot promise. What it gives up is every undercut: the solid is what a
-// three-axis mill or a print seen from the front makes of the relief.
+// The solid is the relief over the plate's outline, closed by vertical walls and a flat back at
+// −T, and closed, manifold and free of self-intersections whatever the relief's own mesh is (open,
+// multi-part, overlapping parts), which a Boolean union of the raw relief with a slab cannot
+// promise. Kept undercuts: the relief itself through a level set (undercuts.cpp). Filled: its
+// front envelope, the highest surface above each point of the plane, sampled and triangulated
+// within a bound (terrain.cpp), what a three-axis mill makes of it. The plate: solid_plate.cpp.
 #include "depth_fit.hpp"
 #include "png_image.hpp"
 #include "raster.hpp"

@@ -48,8 +48,9 @@ struct PrintParams {
 void validate_print_params(const PrintParams& params);
 
 // The margin a plate has: the one given, or for a solid that keeps the undercuts at least three
-// voxels and three front samples, the least that reaches a voxel past every undercut wherever the
-// outline's samples fall (about a millimetre at the default resolution and sampling).
+// voxels and three front samples (spaced as over the relief alone: the plate's own are a margin's
+// worth wider), which reaches a voxel past every undercut wherever the outline's samples fall
+// (about a millimetre at the default resolution and sampling).
 double plate_margin_mm(const Mesh& relief_mm, const PrintParams& params);
 
 // Re-solves `solver` on its kept factorizations for the α whose relief rises exactly `depth`
