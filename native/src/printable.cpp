@@ -40,10 +40,13 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(message);
 }
 
-nlohmann::json solid_report(const Printable& p) {
+// The solid's figures, those of the way it was made; only its size where none was made (no base).
+nlohmann::json solid_report(const Printable& p, Undercuts undercuts) {
   const SolidFigures& f = p.solid_figures;
-  nlohmann::json solid = {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}, {"seconds", f.seconds}};
-  if (f.voxel_mm > 0.0)
+  nlohmann::json solid = {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}};
+  if (p.solid.faces.rows() == 0) return solid;
+  solid["seconds"] = f.seconds;
+  if (undercuts == Undercuts::Keep)
     solid.update({{"voxel_mm", f.voxel_mm}, {"voxels", f.voxels}, {"faces_voxelized", f.faces_voxelized},
                   {"holes_closed", f.holes_closed},
                   {"thin_faces", f.thin_faces}, {"thin_area_mm2", f.thin_area_mm2}, {"top_scale", f.top_scale}});
@@ -323,7 +326,7 @@ nlohmann::json print_report(const Printable& p, const PrintParams& params) {
                            {"outline", params.outline == Outline::Rectangle ? "rectangle" : "silhouette"},
                            {"undercuts", params.undercuts == Undercuts::Keep ? "keep" : "fill"},
                            {"resolution_mm", params.resolution_mm},
-                           {"solid", solid_report(p)},
+                           {"solid", solid_report(p, params.undercuts)},
                            {"height_map", {{"width", p.height_map.width}, {"height", p.height_map.height},
                                            {"pixel_mm", p.height_map.pixel_mm}}}};
   if (p.fit)
