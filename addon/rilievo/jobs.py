@@ -72,7 +72,7 @@ def scene_changed(*_):
 
 def running():
     """The job whose progress the panel shows: the newest still running, or None."""
-    jobs = [job for job in RUNNING if job.progress is not None]
+    jobs = [job for job in list(RUNNING) if job.progress is not None]  # a worker may leave it meanwhile
     return max(jobs, key=lambda job: job.started) if jobs else None
 
 
