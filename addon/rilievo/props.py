@@ -57,7 +57,10 @@ def parameter_property(parameter, update=None, default=None):
         common["precision"] = 4
     if parameter["unit"] == "mm":  # held in scene units: the table's millimetres are metres / 1000 at scale 1
         start /= 1000.0
-        bounds = {key: value / 1000.0 for key, value in bounds.items()}
+        # Soft limits only: a scene whose unit is a millimetre would clamp a resolution of 0.1 mm
+        # to the 0.01 that 10 mm is at scale 1. The engine refuses what is out of range, in mm.
+        bounds = {f"soft_{key}": value / 1000.0 for key, value in bounds.items()}
+        bounds["min"] = 0.0
     return FloatProperty(default=start, **bounds, **common)
 
 
@@ -122,7 +125,7 @@ CLASSES = (RilievoSettings,)
 # marked advanced, and any group without one, go to Advanced), and a parameter listed here is
 # greyed out while the switch it depends on is off.
 GROUP_TITLES = {"view": "View", "shape": "Shape", "handles": "Handles", "parts": "Parts", "make": "Make",
-                "solve": "Solve", "output": "Output"}
+                "advanced": "Advanced"}
 PANEL_GROUPS = ("view", "shape", "handles", "parts", "make")
 ENABLED_BY = {"epsilon": "connect"}
 

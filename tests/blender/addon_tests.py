@@ -303,6 +303,8 @@ for scale in (1.0, 0.001):
         assert abs(depth - 10.0) < 0.01, f"relief and base measure {depth:.3f} mm"
         image = bpy.data.images["Suzanne_height_map"]
         assert solid["rilievo_height_map"] == image and image.packed_file is not None
+        printed = json.loads(solid["rilievo_print"])  # what the engine was given, in mm, unclamped
+        assert abs(printed["resolution_mm"] - 0.1) < 1e-6 and abs(printed["base_mm"] - 2.0) < 1e-6, printed  # float32
         columns, rows = image.size
         assert abs(columns - 120.0 / 25.4 * 50.0) <= 2, f"{columns} columns for 120 mm at 50 dpi"
         pixels = np.empty(columns * rows * 4, dtype=np.float32)
