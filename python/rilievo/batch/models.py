@@ -158,8 +158,7 @@ def _make(job, model, key):
         arguments = [os.path.join(job.source, model), staged["relief"], "--quiet", "--report", staged["report"],
                      *job.arguments]
         if job.preview:
-            arguments += ["--preview", os.path.join(staging, "preview")]
-            staged.update({f"preview_{view}": os.path.join(staging, f"preview_{view}.png") for view in PREVIEWS})
+            arguments += ["--preview", os.path.join(staging, "preview")]  # preview_<view>.png, as staged
         if job.solid:
             arguments += ["--solid", staged["solid"]]
         if job.height_map:
