@@ -211,10 +211,9 @@ def redraw_panels(context):
 
 
 def source_request(context, obj, settings):
-    if obj is None:
-        raise ValueError("no active object: select the model to turn into a relief")
-    if obj.type != "MESH":
-        raise ValueError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh")
+    reason = mesh_refusal(obj)  # poll's, for a caller that skipped it
+    if reason:
+        raise ValueError(reason)
     vertices, triangles, corners = bridge.evaluated_triangles(context, obj)
     if len(triangles) == 0:
         raise ValueError(f"'{obj.name}' has no faces")
@@ -239,7 +238,7 @@ def draw_settings(layout, operator, names):
         paths = [name for name in ("export_path", "height_map_path") if name in names] if panel == "make" else []
         if not props.panel_parameters(panel, names) and not paths:
             continue
-        layout.label(text=props.GROUP_TITLES.get(panel, "Advanced"))
+        layout.label(text=props.GROUP_TITLES[panel])
         column = layout.column()
         props.draw_parameters(column, operator, panel, names)
         for name in paths:

@@ -100,13 +100,12 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
 
     def prepare(self, context):
         relief = context.active_object
-        if relief is None or "rilievo_params" not in relief:
-            raise ValueError("the active object is not a relief made by Rilievo")
+        reason = relief_refusal(relief)  # poll's, for a caller that skipped it
+        if reason:
+            raise ValueError(reason)
         if relief.mode == "EDIT":
             relief.update_from_editmode()
-        source = bpy.data.objects.get(relief["rilievo_source"])
-        if source is None:
-            raise ValueError(f"the relief's source object '{relief['rilievo_source']}' is gone")
+        source = bpy.data.objects[relief["rilievo_source"]]
         vertices, triangles, _ = bridge.evaluated_triangles(context, source)
         if len(vertices) != len(relief.data.vertices):
             raise ValueError(f"'{source.name}' now has {len(vertices)} vertices and the relief "
@@ -167,7 +166,7 @@ def export_path(settings, name, extensions):
 
 @operator_settings(RELIEF_SETTINGS + PRINT_SETTINGS)
 class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
-    """Make the active mesh's relief ready to print or mill: exact depth and size, fused with a base plate into one closed solid, as a new object, and its 16-bit height map as an image (and an STL or PNG when a path is set)"""
+    """Make the active mesh's relief ready to print or mill: exact depth and size, fused with a base plate into one closed solid, as a new object, and its 16-bit height map as an image (and a 3MF or STL, and a PNG, where a path is set)"""
 
     bl_idname = "rilievo.make_printable"
     bl_label = "Make Printable"

@@ -188,6 +188,6 @@ def object_menu_entry(self, _context):
     self.layout.menu("VIEW3D_MT_rilievo")
 
 
-CLASSES = (VIEW3D_PT_rilievo, VIEW3D_PT_rilievo_view, group_panel("shape", "Shape"),
-           group_panel("handles", "Handles"), group_panel("parts", "Parts"), VIEW3D_PT_rilievo_make,
-           VIEW3D_PT_rilievo_last, VIEW3D_PT_rilievo_advanced, VIEW3D_MT_rilievo)
+CLASSES = (VIEW3D_PT_rilievo, VIEW3D_PT_rilievo_view,
+           *(group_panel(group, props.GROUP_TITLES[group]) for group in ("shape", "handles", "parts")),
+           VIEW3D_PT_rilievo_make, VIEW3D_PT_rilievo_last, VIEW3D_PT_rilievo_advanced, VIEW3D_MT_rilievo)
