@@ -109,10 +109,15 @@ def _engine_reason(run):
     return lines[-1] if lines else f"the engine exited with code {run.returncode}"
 
 
+# Looked up once, here: between fork and exec in a worker with several threads the child may only
+# make the call (loading a library there can deadlock on a lock another thread held).
+_PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+
+
 def _die_with_parent():
     # An engine whose worker was killed would run on unseen and use a core and memory the
     # retried task counts on: the kernel ends it with its parent.
-    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    _PRCTL(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
 
 
 def _engine(arguments):
