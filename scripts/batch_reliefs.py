@@ -145,13 +145,15 @@ def main():
         options = ["--view", *map(str, AXES[args.axis]), "--frame", "input", *options]
     else:
         source = os.path.abspath(args.input)
+    summary = os.path.join(out, "summary.json")
+    before = os.stat(summary).st_mtime_ns if os.path.exists(summary) else None
     try:
         code = subprocess.run([args.command, source, out, *options]).returncode
     except OSError as error:
         parser.error(f"cannot run {args.command}: {error.strerror} (pip install 'rilievo[batch]' in a venv, "
                      "and give its rilievo-batch as --command)")
-    if code == 2 or not os.path.exists(os.path.join(out, "summary.json")):
-        return code
+    if code == 2 or not os.path.exists(summary) or os.stat(summary).st_mtime_ns == before:
+        return code  # no summary of this run: an earlier run's would pair these exports with its reliefs
     if exported is not None:
         add_reliefs(out, exported)
         if args.blend:
