@@ -20,11 +20,16 @@ def _mesh_arrays(mesh):
     mesh.vertices.foreach_get("co", local)
     triangles = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
     mesh.loop_triangles.foreach_get("vertices", triangles)
+    return local.reshape(-1, 3), triangles.reshape(-1, 3), _corners(mesh)
+
+
+def _corners(mesh):
+    """The polygons' vertex indices, loop by loop, then each polygon's corner count."""
     loops = np.empty(len(mesh.loops), dtype=np.int32)
     mesh.loops.foreach_get("vertex_index", loops)
     sizes = np.empty(len(mesh.polygons), dtype=np.int32)
     mesh.polygons.foreach_get("loop_total", sizes)
-    return local.reshape(-1, 3), triangles.reshape(-1, 3), np.concatenate([loops, sizes])
+    return np.concatenate([loops, sizes])
 
 
 def evaluated_triangles(context, obj):
@@ -48,7 +53,7 @@ def evaluated_copy(context, obj, name, corners):
     changed since is refused."""
     evaluated, depsgraph = _evaluated(context, obj)
     mesh = bpy.data.meshes.new_from_object(evaluated, preserve_all_data_layers=True, depsgraph=depsgraph)
-    if not np.array_equal(_mesh_arrays(mesh)[2], corners):
+    if not np.array_equal(_corners(mesh), corners):
         bpy.data.meshes.remove(mesh)
         raise ValueError(f"'{obj.name}' changed its faces while Rilievo worked: nothing was added (run it again)")
     mesh.name = name

@@ -33,14 +33,18 @@ def _number(parameter, convert, kind):
     return parse
 
 
+def _switch_flag(parameter):
+    """A switch's flag: the one that turns it from its default (--no-… for one that starts on)."""
+    return ("--no-" + parameter["cli"][2:]) if parameter["default"] else parameter["cli"]
+
+
 def _add_parameter(group, parameter):
     default = parameter["default"]
     shown = parameter["unset"] if default is None else _shown(default)
     help_text = f"{parameter['help']} (default: {shown})".replace("%", "%%")
     dest = parameter["name"]
     if parameter["kind"] == "switch":
-        flag = ("--no-" + parameter["cli"][2:]) if default else parameter["cli"]
-        group.add_argument(flag, dest=dest, action="store_const", const=not default, help=help_text)
+        group.add_argument(_switch_flag(parameter), dest=dest, action="store_const", const=not default, help=help_text)
     elif parameter["kind"] == "direction":
         group.add_argument(parameter["cli"], dest=dest, nargs=3, type=float, metavar=("X", "Y", "Z"), help=help_text)
     elif parameter["kind"] == "choice":
@@ -87,7 +91,7 @@ def job_from(arguments):
         if given is None:
             continue
         if parameter["kind"] == "switch":
-            options.append(("--no-" + parameter["cli"][2:]) if parameter["default"] else parameter["cli"])
+            options.append(_switch_flag(parameter))
         elif parameter["kind"] == "direction":
             options += [parameter["cli"], *map(repr, given)]
         else:
