@@ -152,8 +152,6 @@ SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& m
   return product;
 }
 
-// K·M⁻¹·K + λ·K (its right-hand side: AttachmentSystem::rhs).
-SparseMatrix bilaplacian(const SparseMatrix& stiffness, const Eigen::VectorXd& mass, double gradient_weight);
 LowerPattern with_pairs(const LowerPattern& pattern, const std::vector<std::pair<int, int>>& pairs) {
   if (pairs.empty()) return pattern;
   std::vector<std::vector<Eigen::Index>> extra(static_cast<size_t>(pattern.size));
