@@ -166,19 +166,27 @@ def redo_panel_drawn():
         fail(f"the redo panel shows {used}, not the scene's values the run used")
     else:
         redo = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_redo.png"
-        if take_screenshot(redo):
-            passed(f"the redo panel shows the values the run used: {redo}")
-        else:
-            fail("no screenshot of the redo panel")
+        screenshot_checked(redo, f"the redo panel shows the values the run used: {redo}", "no screenshot of the redo panel")
     bpy.app.timers.register(screenshot, first_interval=0.2)
     return None
 
 
-def take_screenshot(path):
+def screenshot_checked(path, passed_as, failed_as):
+    """A screenshot of the window to `path`: a pass when a real picture was written, else a failure."""
     window, area, region = view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.screen.screenshot(filepath=path)
-    return os.path.exists(path) and os.path.getsize(path) > 10000
+    if os.path.exists(path) and os.path.getsize(path) > 10000:
+        passed(passed_as)
+    else:
+        fail(failed_as)
+
+
+def toggle_full_area():
+    """The viewport full-screen (Ctrl+Space), or back."""
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screen_full_area()
 
 
 def scroll_sidebar(wheel):
@@ -196,18 +204,13 @@ def scroll_sidebar(wheel):
 def screenshot():
     """The viewport made full-screen (Ctrl+Space), so the sidebar has the window's height for the
     panel and its sub-panels, then back."""
-    window, area, region = view3d()
-    with bpy.context.temp_override(window=window, area=area, region=region):
-        bpy.ops.screen.screen_full_area()
+    toggle_full_area()
     bpy.app.timers.register(screenshot_full_area, first_interval=1.0)
 
 
 @ends_the_test_on_error("taking the screenshot")
 def screenshot_full_area():
-    if not take_screenshot(os.path.abspath(args.screenshot)):
-        fail("no screenshot written")
-    else:
-        passed(f"screenshot {args.screenshot}")
+    screenshot_checked(os.path.abspath(args.screenshot), f"screenshot {args.screenshot}", "no screenshot written")
     scroll_sidebar("WHEELDOWNMOUSE")  # to the lower sub-panels (Last Relief, Advanced)
     bpy.app.timers.register(screenshot_scrolled, first_interval=1.0)
 
@@ -215,19 +218,14 @@ def screenshot_full_area():
 @ends_the_test_on_error("taking the screenshot")
 def screenshot_scrolled():
     lower = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_lower.png"
-    if not take_screenshot(lower):
-        fail("no screenshot of the lower sub-panels")
-    else:
-        passed(f"screenshot of the lower sub-panels {lower}")
+    screenshot_checked(lower, f"screenshot of the lower sub-panels {lower}", "no screenshot of the lower sub-panels")
     scroll_sidebar("WHEELUPMOUSE")  # back to the top, where a run shows its progress
     bpy.app.timers.register(leave_full_area, first_interval=0.5)  # once the wheel has scrolled
 
 
 @ends_the_test_on_error("taking the screenshot")
 def leave_full_area():
-    window, area, region = view3d()
-    with bpy.context.temp_override(window=window, area=area, region=region):
-        bpy.ops.screen.screen_full_area()
+    toggle_full_area()
     bpy.app.timers.register(after_screenshot, first_interval=0.5)
 
 
@@ -354,10 +352,9 @@ def run_ended_early(how):
                 label = ui_stage_label("solve")
                 if not shown or not shown[-1].startswith(label) or not 0 < int(shown[-1].split()[-2]) < 100:
                     fail(f"during the solve the panel showed {shown}, not {label!r} and its share")
-                elif not take_screenshot(PROGRESS_SCREENSHOT):
-                    fail("no screenshot of the run in progress")
                 else:
-                    passed(f"the panel shows the run's stage ({shown[-1]!r}): {PROGRESS_SCREENSHOT}")
+                    screenshot_checked(PROGRESS_SCREENSHOT, f"the panel shows the run's stage ({shown[-1]!r}): "
+                                       f"{PROGRESS_SCREENSHOT}", "no screenshot of the run in progress")
                 if job.done:
                     fail("escape: the run ended before Esc could be pressed")
                     return next_test()
