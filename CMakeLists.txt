@@ -49,12 +49,17 @@ endmacro()
 rilievo_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
 rilievo_require(OpenMesh libopenmesh-dev)
 rilievo_require(CGAL libcgal-dev)
+# CGAL's box intersection on both cores (the kept solid's last self-intersection check).
+rilievo_require(TBB libtbb-dev CONFIG)
+include(CGAL_TBB_support)
 rilievo_require(nlohmann_json nlohmann-json3-dev 3)
 rilievo_require(CLI11 libcli11-dev)
 rilievo_require(PNG libpng-dev)
 # The solid that keeps the undercuts is a level set (OpenVDB); the 3MF writer is lib3mf's.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 rilievo_require(OpenVDB libopenvdb-dev)
+# The kept solid's voxel surface is simplified by meshoptimizer's edge collapse.
+rilievo_require(meshoptimizer libmeshoptimizer-dev CONFIG)
 # lib3mf's pkg-config file asks for libzip's development files too, which its library does not
 # need: its header and library are looked for directly.
 find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf)

@@ -50,7 +50,7 @@ target_include_directories(rilievo_core
   PRIVATE src)
 target_link_libraries(rilievo_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore CGAL::CGAL PNG::PNG OpenVDB::openvdb rilievo_lib3mf rilievo_cholmod Threads::Threads ${CMAKE_DL_LIBS})
+  PRIVATE OpenMeshCore CGAL::CGAL CGAL::TBB_support PNG::PNG OpenVDB::openvdb meshoptimizer::meshoptimizer rilievo_lib3mf rilievo_cholmod Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(rilievo_core PRIVATE _USE_MATH_DEFINES)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(rilievo_core PRIVATE OpenMP::OpenMP_CXX)

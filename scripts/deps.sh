@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config ccache
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libpng-dev
-  libopenvdb-dev libboost-iostreams-dev lib3mf-dev prusa-slicer admesh
+  libopenvdb-dev libboost-iostreams-dev libmeshoptimizer-dev lib3mf-dev prusa-slicer admesh
   libopenblas0-pthread
   python3-dev python3-venv python3-numpy pybind11-dev
   blender xvfb xauth libgl1-mesa-dri

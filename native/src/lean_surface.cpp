@@ -1,120 +1,534 @@
-// The voxels' surface has two or three faces per voxel it crosses, flat or not: at 0.05 mm that is
-// millions. Edge collapses (Garland–Heckbert's quadrics choose the order and the new points)
-// take most of them back where the surface is flat, cheapest first, until the cheapest would put
-// a point farther than the tolerance from the plane of a face it replaces (its quadric is the sum
-// of those squared distances, so bounding it bounds each). A collapse is refused when it would
-// turn a face over, move the boundary the plate meets, or go down to the plate. CGAL's polyhedral
-// envelope bounds the distance to the faces themselves, but took over ten minutes for a
-// 40 mm relief's 2.7 M faces.
+// The voxels' surface has two to six faces per voxel it crosses, flat or not: at 0.1 mm that is
+// millions. meshoptimizer's edge collapse (Garland–Heckbert quadrics; every vertex moved onto one
+// of its neighbours, so every point stays a point of the voxels' surface) takes most of them back
+// where the surface is flat, at millions of faces a second where CGAL's took minutes. It promises
+// neither a manifold nor an embedded result (it does not test the link condition, and a collapse
+// onto a line of vertices leaves a face of no area its test for faces turned over cannot see), so
+// every simplification is checked — every edge run once each way, no vertex where more fans of
+// faces meet than before, no two faces on the same vertices, no two faces crossing (CGAL's box
+// intersection), every vertex it removed within the tolerance of what it left — and where a check
+// fails, the faces around the vertices involved are frozen as they were and it runs again.
+//
+// It runs in tiles of the plane, both cores at once, each tile's border locked (meshoptimizer's
+// LockBorder: frozen faces are left out of its input, so their vertices are on its border), so a
+// tile that fails its checks is redone alone. A second pass over tiles shifted by half a tile
+// takes back the seams the first left, and after each pass a check of the whole surface redoes,
+// and at last restores, the tiles whose faces cross another tile's. The faces along the plane are
+// frozen throughout: the boundary the plate meets stays where it was, and nothing comes down to
+// the plate.
 #include "lean_surface.hpp"
 
 #include "topology.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
-#include <CGAL/Polygon_mesh_processing/repair.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_filter.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
-#include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 #include <Eigen/Geometry>
+#include <meshoptimizer.h>
 
 #include <algorithm>
 #include <array>
-#include <unordered_map>
-#include <vector>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <iterator>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace rilievo {
 
 namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
-namespace SMS = CGAL::Surface_mesh_simplification;
 
-// The collapses the plate forbids: of an edge with an end on the boundary (the plate's edge
-// there must stay as it is), or to a point lower than `above`.
-struct KeepsThePlate {
-  double above = 0.0;
-  template <typename Profile>
-  boost::optional<typename Profile::Point> operator()(const Profile& profile,
-                                                      boost::optional<typename Profile::Point> point) const {
-    if (!point || point->z() < above) return boost::none;
-    if (CGAL::is_border(profile.v0(), profile.surface_mesh()) || CGAL::is_border(profile.v1(), profile.surface_mesh()))
-      return boost::none;
-    return point;
+int thread_number() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+int most_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+std::uint64_t pack(int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); }
+
+// The faces at each vertex, compressed: those of v are faces[offsets[v] .. offsets[v + 1]).
+struct FacesAt {
+  std::vector<int> offsets, faces;
+  FacesAt(const Triangles& triangles, int vertex_count) : offsets(static_cast<size_t>(vertex_count) + 1, 0) {
+    for (const Eigen::Vector3i& f : triangles)
+      for (const int v : f) ++offsets[v + 1];
+    for (int v = 0; v < vertex_count; ++v) offsets[v + 1] += offsets[v];
+    faces.resize(offsets.back());
+    std::vector<int> at(offsets.begin(), offsets.end() - 1);
+    for (int f = 0; f < static_cast<int>(triangles.size()); ++f)
+      for (const int v : triangles[f]) faces[at[v]++] = f;
   }
+  const int* begin(int v) const { return faces.data() + offsets[v]; }
+  const int* end(int v) const { return faces.data() + offsets[v + 1]; }
 };
 
-struct WithinTolerance {
-  double squared = 0.0;
-  template <typename Cost, typename Profile>
-  bool operator()(const Cost& cost, const Profile&, std::size_t, std::size_t) const {
-    return cost > squared;
-  }
+int corner_of(const Eigen::Vector3i& f, int v) { return f[0] == v ? 0 : f[1] == v ? 1 : 2; }
+
+// How faces meet. `fans`: per vertex, how many fans of faces joined across their shared edges
+// meet there (1 where the surface is a disc or a half-disc around it; at most 255). `border`: the
+// directed edges one face runs and none runs back, sorted. `wrong`: the faces on an edge two faces
+// run the same way or three run at all, and the faces on three vertices another face has too.
+struct Meeting {
+  std::vector<std::uint8_t> fans;
+  std::vector<std::uint64_t> border;
+  std::vector<int> wrong;
 };
+
+Meeting how_faces_meet(const Triangles& faces, int vertex_count) {
+  const FacesAt at(faces, vertex_count);
+  Meeting meeting;
+  DisjointSets fans(static_cast<int>(3 * faces.size()));  // corners at one vertex, joined across shared edges
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = faces[f][k], b = faces[f][(k + 1) % 3], c = faces[f][(k + 2) % 3];
+      int back = 0, same = 0, twin = -1;
+      for (const int* g = at.begin(a); g != at.end(a); ++g) {
+        if (*g == f) continue;
+        const Eigen::Vector3i& other = faces[*g];
+        const int i = corner_of(other, a);
+        if (other[(i + 1) % 3] == b) ++same;
+        if (other[(i + 2) % 3] == b) ++back, twin = *g;
+        if (other[(i + 1) % 3] == b && other[(i + 2) % 3] == c) meeting.wrong.push_back(f);  // the same face twice
+        if (other[(i + 2) % 3] == b && other[(i + 1) % 3] == c) meeting.wrong.push_back(f);  // a piece folded flat
+      }
+      if (same > 0 || back > 1) {
+        meeting.wrong.push_back(f);
+      } else if (back == 1) {
+        fans.join(3 * f + k, 3 * twin + corner_of(faces[twin], a));
+        fans.join(3 * f + (k + 1) % 3, 3 * twin + corner_of(faces[twin], b));
+      } else {
+        meeting.border.push_back(pack(a, b));
+      }
+    }
+  meeting.fans.assign(static_cast<size_t>(vertex_count), 0);
+  // A fan's root is its smallest corner: each fan is counted at its own root.
+  for (int c = 0; c < static_cast<int>(3 * faces.size()); ++c)
+    if (fans.root(c) == c) {
+      std::uint8_t& count = meeting.fans[faces[c / 3][c % 3]];
+      count = static_cast<std::uint8_t>(std::min(255, count + 1));
+    }
+  std::sort(meeting.border.begin(), meeting.border.end());
+  meeting.wrong = sorted_unique(std::move(meeting.wrong));
+  return meeting;
+}
+
+// The faces of a simplification that break the surface it was given (`before`): those
+// how_faces_meet finds wrong, those along a border that is not the one given, and those at a
+// vertex where more fans meet than did before.
+std::vector<int> topology_defects(const Triangles& faces, int vertex_count, const Meeting& before) {
+  const std::vector<std::uint64_t>& border = before.border;
+  const std::vector<std::uint8_t>& fans_before = before.fans;
+  Meeting meeting = how_faces_meet(faces, vertex_count);
+  std::vector<std::uint8_t> bad(static_cast<size_t>(vertex_count), 0);
+  for (int v = 0; v < vertex_count; ++v) bad[v] = meeting.fans[v] > fans_before[v];
+  if (meeting.border != border) {
+    std::vector<std::uint64_t> changed;
+    std::set_symmetric_difference(meeting.border.begin(), meeting.border.end(), border.begin(), border.end(),
+                                  std::back_inserter(changed));
+    for (const std::uint64_t e : changed) bad[e >> 32] = bad[e & 0xffffffffu] = 1;
+  }
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    if (bad[faces[f][0]] || bad[faces[f][1]] || bad[faces[f][2]]) meeting.wrong.push_back(f);
+  return sorted_unique(std::move(meeting.wrong));
+}
+
+// Faces some other face crosses (CGAL; faces sharing a vertex or an edge cross only if they
+// overlap), on one core or, `in_parallel`, on all.
+std::vector<int> crossing_faces(const std::vector<Eigen::Vector3d>& points, const Triangles& faces, bool in_parallel = false) {
+  using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
+  Surface mesh;
+  std::vector<int> local(points.size(), -1);
+  std::vector<Surface::Vertex_index> vertex;
+  for (const Eigen::Vector3i& f : faces)
+    for (const int v : f)
+      if (local[v] < 0) {
+        local[v] = static_cast<int>(vertex.size());
+        vertex.push_back(mesh.add_vertex(Kernel::Point_3(points[v].x(), points[v].y(), points[v].z())));
+      }
+  // The topology is checked first, so every face is added and a face's index is its place in `faces`.
+  for (const Eigen::Vector3i& f : faces) mesh.add_face(vertex[local[f[0]]], vertex[local[f[1]]], vertex[local[f[2]]]);
+  std::vector<std::pair<Surface::Face_index, Surface::Face_index>> pairs;
+  if (in_parallel)
+    CGAL::Polygon_mesh_processing::self_intersections<CGAL::Parallel_if_available_tag>(mesh, std::back_inserter(pairs));
+  else
+    CGAL::Polygon_mesh_processing::self_intersections(mesh, std::back_inserter(pairs));
+  std::vector<int> crossing;
+  for (const auto& [a, b] : pairs) crossing.push_back(static_cast<int>(a)), crossing.push_back(static_cast<int>(b));
+  return sorted_unique(std::move(crossing));
+}
+
+double squared_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  return CGAL::to_double(CGAL::squared_distance(Kernel::Point_3(p.x(), p.y(), p.z()),
+                                                Kernel::Triangle_3(Kernel::Point_3(a.x(), a.y(), a.z()),
+                                                                   Kernel::Point_3(b.x(), b.y(), b.z()),
+                                                                   Kernel::Point_3(c.x(), c.y(), c.z()))));
+}
+
+// The vertices of `given` that `simplified` left out and lie farther than `tolerance` from it:
+// its faces binned by the cubes of a grid their boxes, grown by the tolerance, meet, so a vertex
+// is measured against the faces in its own cube alone.
+std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const Triangles& given,
+                              const Triangles& simplified, double tolerance, double cell) {
+  const int n = static_cast<int>(points.size());
+  std::vector<std::uint8_t> kept(static_cast<size_t>(n), 0), removed(static_cast<size_t>(n), 0);
+  for (const Eigen::Vector3i& f : simplified) kept[f[0]] = kept[f[1]] = kept[f[2]] = 1;
+  for (const Eigen::Vector3i& f : given)
+    for (const int v : f) removed[v] = !kept[v];
+  const auto cube = [cell](double x) { return static_cast<std::int64_t>(std::floor(x / cell)); };
+  const auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return static_cast<std::uint64_t>(((i & 0x1fffff) << 42) | ((j & 0x1fffff) << 21) | (k & 0x1fffff));
+  };
+  std::vector<std::pair<std::uint64_t, int>> binned;
+  for (int f = 0; f < static_cast<int>(simplified.size()); ++f) {
+    const Eigen::Vector3i& t = simplified[f];
+    const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - tolerance;
+    const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + tolerance;
+    for (std::int64_t i = cube(low.x()); i <= cube(high.x()); ++i)
+      for (std::int64_t j = cube(low.y()); j <= cube(high.y()); ++j)
+        for (std::int64_t k = cube(low.z()); k <= cube(high.z()); ++k) binned.emplace_back(key(i, j, k), f);
+  }
+  std::sort(binned.begin(), binned.end());
+  const double squared = tolerance * tolerance;
+  std::vector<int> far;
+  for (int v = 0; v < n; ++v) {
+    if (!removed[v]) continue;
+    const Eigen::Vector3d& p = points[v];
+    const std::uint64_t at = key(cube(p.x()), cube(p.y()), cube(p.z()));
+    auto it = std::lower_bound(binned.begin(), binned.end(), std::pair<std::uint64_t, int>{at, -1});
+    bool near = false;
+    for (; it != binned.end() && it->first == at && !near; ++it) {
+      const Eigen::Vector3i& t = simplified[it->second];
+      near = squared_distance(p, points[t[0]], points[t[1]], points[t[2]]) <= squared;
+    }
+    if (!near) far.push_back(v);
+  }
+  return far;
+}
+
+std::array<long long, 2> square_of(const Eigen::Vector3d& p, double side, double shift) {
+  return {static_cast<long long>(std::floor((p.x() + shift) / side)), static_cast<long long>(std::floor((p.y() + shift) / side))};
+}
+
+// A square of the plane and the faces whose centroids it holds, and which of them stay as they are.
+struct Tile {
+  Triangles faces;
+  std::vector<std::uint8_t> fixed;
+  // The square: (column, row) of squares `side` wide shifted by `shift`, as square_of numbers them.
+  std::array<long long, 2> square{0, 0};
+  double side = 1.0, shift = 0.0;
+  bool holds(const Eigen::Vector3d& p) const { return square_of(p, side, shift) == square; }
+};
+
+// One tile: its faces simplified with their border locked, checked, and redone with the faces
+// around each vertex a check named frozen, until the checks pass; the faces as given when they
+// never do. Its `fixed` faces are never simplified; `freeze` names vertices to freeze around from
+// the start. `local` is a table the size of `points`, all −1, that the tile borrows for its own
+// numbering and gives back as it was.
+struct TileResult {
+  Triangles faces;
+  int rounds = 0;
+  long long frozen = 0;
+  bool restored = false;  // the checks never passed: the faces as given
+};
+
+TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile& tile, const std::vector<int>& freeze,
+                         double tolerance, std::vector<int>& local) {
+  const Triangles& faces = tile.faces;
+  // The tile's own numbering, so that meshoptimizer's per-vertex tables are the tile's size.
+  std::vector<int> global;
+  Triangles own(faces.size());
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      int& l = local[faces[f][k]];
+      if (l < 0) l = static_cast<int>(global.size()), global.push_back(faces[f][k]);
+      own[f][k] = l;
+    }
+  TileResult result;
+  std::vector<int> frozen_at;
+  for (const int v : freeze)
+    if (local[v] >= 0) frozen_at.push_back(local[v]);
+  for (const int v : global) local[v] = -1;
+  const int n = static_cast<int>(global.size());
+  std::vector<Eigen::Vector3d> tile_points(static_cast<size_t>(n));
+  std::vector<float> positions(3 * static_cast<size_t>(n));
+  for (int v = 0; v < n; ++v) {
+    tile_points[v] = points[global[v]];
+    for (int k = 0; k < 3; ++k) positions[3 * static_cast<size_t>(v) + k] = static_cast<float>(tile_points[v][k]);
+  }
+  const Meeting given = how_faces_meet(own, n);
+  const FacesAt at(own, n);
+  std::vector<std::uint8_t> frozen = tile.fixed;
+  const auto freeze_around = [&](int v) {
+    for (const int* f = at.begin(v); f != at.end(v); ++f) frozen[*f] = 1;
+    ++result.frozen;
+  };
+  for (const int v : frozen_at) freeze_around(v);
+  // Two tiles joining the same two vertices of their border by an edge would meet four faces
+  // there: a border vertex is the tile's whose square holds it, and every other tile keeps the
+  // faces at it as they are, so no edge two tiles share can be made twice.
+  for (const std::uint64_t e : given.border)
+    for (const int v : {static_cast<int>(e >> 32), static_cast<int>(e & 0xffffffffu)})
+      if (!tile.holds(tile_points[v]))
+        for (const int* f = at.begin(v); f != at.end(v); ++f) frozen[*f] = 1;
+
+  // meshoptimizer bounds the area-weighted mean of the squared distances to the planes a vertex
+  // replaces, not the largest: asked for half the tolerance, few of its vertices end up beyond it.
+  const float target = static_cast<float>(0.5 * tolerance / meshopt_simplifyScale(positions.data(), n, 3 * sizeof(float)));
+  constexpr int most_rounds = 6;
+  for (result.rounds = 1; result.rounds <= most_rounds; ++result.rounds) {
+    std::vector<unsigned int> input;
+    Triangles out;
+    for (size_t f = 0; f < own.size(); ++f) {
+      if (frozen[f])
+        out.push_back(own[f]);
+      else
+        for (const int v : own[f]) input.push_back(static_cast<unsigned int>(v));
+    }
+    std::vector<unsigned int> simplified(input.size());
+    const size_t count = meshopt_simplify(simplified.data(), input.data(), input.size(), positions.data(), n,
+                                          3 * sizeof(float), 0, target, meshopt_SimplifyLockBorder, nullptr);
+    for (size_t i = 0; i < count; i += 3)
+      out.emplace_back(static_cast<int>(simplified[i]), static_cast<int>(simplified[i + 1]), static_cast<int>(simplified[i + 2]));
+
+    std::vector<int> trouble;
+    for (const int f : topology_defects(out, n, given)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
+    if (trouble.empty())
+      for (const int f : crossing_faces(tile_points, out)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
+    // Bins of four voxels: about the size of the faces left.
+    if (trouble.empty()) trouble = far_vertices(tile_points, own, out, tolerance, 16.0 * tolerance);
+    if (trouble.empty()) {
+      for (Eigen::Vector3i& f : out)
+        for (int& v : f) v = global[v];
+      result.faces = std::move(out);
+      return result;
+    }
+    for (const int v : sorted_unique(std::move(trouble))) freeze_around(v);
+  }
+  result.rounds = most_rounds;
+  result.restored = true;
+  result.faces = faces;
+  return result;
+}
+
+// The faces by tile: squares `side` wide in the plane, shifted by `shift`, by their centroids.
+std::vector<Tile> tiles_of(const std::vector<Eigen::Vector3d>& points, const Triangles& faces,
+                           const std::vector<std::uint8_t>& fixed, double side, double shift) {
+  std::vector<std::array<long long, 2>> square(faces.size());
+  std::array<long long, 2> low{0, 0}, high{0, 0};
+  for (size_t f = 0; f < faces.size(); ++f) {
+    square[f] = square_of((points[faces[f][0]] + points[faces[f][1]] + points[faces[f][2]]) / 3.0, side, shift);
+    for (int k = 0; k < 2; ++k) {
+      low[k] = f == 0 ? square[f][k] : std::min(low[k], square[f][k]);
+      high[k] = f == 0 ? square[f][k] : std::max(high[k], square[f][k]);
+    }
+  }
+  const long long columns = high[0] - low[0] + 1;
+  std::vector<Tile> grid(static_cast<size_t>(columns * (high[1] - low[1] + 1)));
+  for (size_t f = 0; f < faces.size(); ++f) {
+    Tile& tile = grid[static_cast<size_t>((square[f][1] - low[1]) * columns + square[f][0] - low[0])];
+    tile.faces.push_back(faces[f]);
+    tile.fixed.push_back(fixed[f]);
+  }
+  std::vector<Tile> tiles;
+  for (size_t g = 0; g < grid.size(); ++g) {
+    if (grid[g].faces.empty()) continue;
+    Tile& tile = grid[g];
+    tile.side = side;
+    tile.shift = shift;
+    tile.square = {low[0] + static_cast<long long>(g) % columns, low[1] + static_cast<long long>(g) / columns};
+    tiles.push_back(std::move(tile));
+  }
+  return tiles;
+}
+
+// The faces of `faces` whose boxes come within `reach` of a seam between squares `side` wide
+// shifted by `shift`: the only ones that can cross a face of another tile, when every tile's
+// faces lie within `reach` of its square.
+std::vector<int> near_seams(const std::vector<Eigen::Vector3d>& points, const Triangles& faces, double side, double shift,
+                            double reach) {
+  std::vector<int> near;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+    const Eigen::Vector3i& t = faces[f];
+    const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]);
+    const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]);
+    for (int k = 0; k < 2; ++k)
+      if (std::floor((low[k] - reach + shift) / side) != std::floor((high[k] + reach + shift) / side)) {
+        near.push_back(f);
+        break;
+      }
+  }
+  return near;
+}
 
 }  // namespace
 
-long long simplify_within(Mesh& surface, double tolerance, double above) {
-  std::vector<Kernel::Point_3> points;
-  points.reserve(static_cast<size_t>(surface.vertices.rows()));
-  for (Eigen::Index v = 0; v < surface.vertices.rows(); ++v)
-    points.emplace_back(surface.vertices(v, 0), surface.vertices(v, 1), surface.vertices(v, 2));
-  std::vector<std::array<int, 3>> triangles;
-  triangles.reserve(static_cast<size_t>(surface.faces.rows()));
-  for (Eigen::Index f = 0; f < surface.faces.rows(); ++f)
-    triangles.push_back({surface.faces(f, 0), surface.faces(f, 1), surface.faces(f, 2)});
-  Surface mesh;
-  CGAL::Polygon_mesh_processing::polygon_soup_to_polygon_mesh(points, triangles, mesh);
-  CGAL::Polygon_mesh_processing::remove_isolated_vertices(mesh);  // those of the faces left to the plate
-  const long long before = static_cast<long long>(mesh.number_of_faces());
+LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& faces, double tolerance, double voxel,
+                            const StepFn& step) {
+  LeanFigures figures;
+  figures.faces_before = static_cast<long long>(faces.size());
+  const int n = static_cast<int>(points.size());
+  std::vector<std::uint8_t> on_plane(static_cast<size_t>(n), 0);
+  for (const Eigen::Vector3i& f : faces)
+    for (int k = 0; k < 3; ++k)
+      if (points[f[k]].z() == 0.0 && points[f[(k + 1) % 3]].z() == 0.0) on_plane[f[k]] = on_plane[f[(k + 1) % 3]] = 1;
 
-  SMS::GarlandHeckbert_plane_policies<Surface, Kernel> quadrics(mesh);
-  const SMS::Bounded_normal_change_filter<KeepsThePlate> filter(KeepsThePlate{above});
-  SMS::edge_collapse(mesh, WithinTolerance{tolerance * tolerance},
-                     CGAL::parameters::get_cost(quadrics.get_cost()).get_placement(quadrics.get_placement()).filter(filter));
-  mesh.collect_garbage();
+  // Pieces of a few faces (a speck, a bubble) are left as they are: collapsed, they fold flat.
+  DisjointSets pieces(n);
+  for (const Eigen::Vector3i& f : faces) pieces.join(f[0], f[1]), pieces.join(f[0], f[2]);
+  std::vector<int> piece_faces(static_cast<size_t>(n), 0);
+  for (const Eigen::Vector3i& f : faces) ++piece_faces[pieces.root(f[0])];
+  constexpr int fewest = 64;
 
-  Vertices vertices(static_cast<Eigen::Index>(mesh.number_of_vertices()), 3);
-  for (const Surface::Vertex_index v : mesh.vertices()) {
-    const Kernel::Point_3& p = mesh.point(v);
-    vertices.row(static_cast<Eigen::Index>(v)) << p.x(), p.y(), p.z();
+  std::vector<std::vector<int>> locals(static_cast<size_t>(most_threads()));  // a numbering table per thread
+  // Two passes of tiles 32 voxels wide (some ten thousand faces each), the second shifted by half
+  // a tile; the faces along the plane and the small pieces stay as they are.
+  const double side = 32.0 * voxel;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<std::uint8_t> fixed(faces.size(), 0);
+    double reach = 0.0;  // the largest face's extent: how far a tile's faces reach past its square
+    for (size_t f = 0; f < faces.size(); ++f) {
+      const Eigen::Vector3i& t = faces[f];
+      fixed[f] = on_plane[t[0]] || on_plane[t[1]] || on_plane[t[2]] || piece_faces[pieces.root(t[0])] < fewest;
+      const Eigen::Vector3d extent = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]) -
+                                     points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]);
+      reach = std::max(reach, extent.maxCoeff());
+    }
+    // The voxels' surface is closed but on the plane and one fan at every vertex (unpinched);
+    // the first pass's result is measured.
+    Meeting before;
+    if (pass == 0) {
+      for (const Eigen::Vector3i& f : faces)
+        for (int k = 0; k < 3; ++k)
+          if (on_plane[f[k]] && on_plane[f[(k + 1) % 3]]) before.border.push_back(pack(f[k], f[(k + 1) % 3]));
+      std::sort(before.border.begin(), before.border.end());
+      before.fans.assign(static_cast<size_t>(n), 1);
+    } else {
+      before = how_faces_meet(faces, n);
+    }
+    const double shift = pass * 0.5 * side;
+    const std::vector<Tile> given = tiles_of(points, faces, fixed, side, shift);
+    std::vector<TileResult> done(given.size());
+    std::vector<std::vector<int>> freeze(given.size());
+    std::vector<int> redone(given.size(), 0);
+    std::vector<size_t> todo(given.size());
+    for (size_t t = 0; t < given.size(); ++t) todo[t] = t;
+    const char* name = pass == 0 ? "simplifying" : "simplifying the seams";
+    // Each tile checks its own faces; where two tiles meet, the whole is checked, the tiles
+    // involved redone with the crossing faces' vertices frozen, and after three tries restored
+    // as they were given, which ends it: the given faces passed every check.
+    for (;;) {
+      // Thread 0 is the caller's: it alone tells `step`, whose Cancelled stops the others too.
+      std::atomic<size_t> finished{0};
+      std::atomic<bool> stop{false};
+      std::vector<std::exception_ptr> failed(todo.size());
+#pragma omp parallel for schedule(dynamic, 1)
+      for (long long i = 0; i < static_cast<long long>(todo.size()); ++i) {
+        if (stop) continue;
+        const size_t t = todo[static_cast<size_t>(i)];
+        try {  // nothing may leave a parallel loop: rethrown after it
+          std::vector<int>& local = locals[static_cast<size_t>(thread_number())];
+          if (local.empty()) local.assign(static_cast<size_t>(n), -1);
+          done[t] = simplify_tile(points, given[t], freeze[t], tolerance, local);
+          const size_t count = ++finished;
+          if (thread_number() == 0) step(name, static_cast<double>(count) / static_cast<double>(todo.size()));
+        } catch (...) {
+          failed[static_cast<size_t>(i)] = std::current_exception();
+          stop = true;
+        }
+      }
+      for (const std::exception_ptr& failure : failed)
+        if (failure) std::rethrow_exception(failure);
+      Triangles whole;
+      std::vector<int> tile_of;
+      for (size_t t = 0; t < given.size(); ++t) {
+        whole.insert(whole.end(), done[t].faces.begin(), done[t].faces.end());
+        tile_of.insert(tile_of.end(), done[t].faces.size(), static_cast<int>(t));
+      }
+      std::vector<int> wrong = topology_defects(whole, n, before);
+      if (wrong.empty()) {
+        const std::vector<int> seams = near_seams(points, whole, side, shift, reach);
+        Triangles near;
+        for (const int f : seams) near.push_back(whole[f]);
+        for (const int f : crossing_faces(points, near, true)) wrong.push_back(seams[f]);
+      }
+      std::vector<int> involved;
+      for (const int f : wrong)
+        if (!done[tile_of[f]].restored) {
+          freeze[tile_of[f]].insert(freeze[tile_of[f]].end(), whole[f].begin(), whole[f].end());
+          involved.push_back(tile_of[f]);
+        }
+      if (involved.empty()) {  // nothing wrong, or only among faces as they were given
+        faces = std::move(whole);
+        break;
+      }
+      todo.clear();
+      for (const int t : sorted_unique(std::move(involved))) {
+        if (++redone[t] <= 3) {
+          todo.push_back(static_cast<size_t>(t));
+        } else {
+          done[t].faces = given[t].faces;
+          done[t].restored = true;
+        }
+      }
+    }
+    for (const TileResult& r : done) {
+      figures.rounds = std::max(figures.rounds, r.rounds);
+      figures.frozen_vertices += r.frozen;
+      figures.tiles_restored += r.restored;
+    }
+    figures.tiles += static_cast<int>(given.size());
   }
-  Faces faces(static_cast<Eigen::Index>(mesh.number_of_faces()), 3);
-  for (const Surface::Face_index f : mesh.faces()) {
-    int k = 0;
-    for (const Surface::Vertex_index v : CGAL::vertices_around_face(mesh.halfedge(f), mesh))
-      faces(static_cast<Eigen::Index>(f), k++) = static_cast<int>(v);
-  }
-  surface = {vertices, faces};
-  return before - static_cast<long long>(mesh.number_of_faces());
+
+  // The vertices the faces use, renumbered in their order.
+  std::vector<int> renumbered(static_cast<size_t>(n), -1);
+  std::vector<Eigen::Vector3d> used;
+  for (Eigen::Vector3i& f : faces)
+    for (int& v : f) {
+      int& r = renumbered[v];
+      if (r < 0) r = static_cast<int>(used.size()), used.push_back(points[v]);
+      v = r;
+    }
+  points = std::move(used);
+  figures.faces_after = static_cast<long long>(faces.size());
+  return figures;
 }
 
 // A piece of the surface within half a voxel of the plane is relief lying on it, a skin thinner
 // than the printer's resolution: left in, the plate closes it on its own, a second shell of the
 // solid touching the plate without being fused to it. Such pieces go, and the plate covers where
 // they were; the points the faces keep are renumbered.
-void drop_specks(std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3i>& faces, double height) {
+void drop_specks(std::vector<Eigen::Vector3d>& points, Triangles& faces, double height) {
   DisjointSets pieces(static_cast<int>(points.size()));
   for (const Eigen::Vector3i& f : faces) pieces.join(f[0], f[1]), pieces.join(f[0], f[2]);
-  std::unordered_map<int, bool> speck;  // per piece's root: every vertex low so far
-  for (const Eigen::Vector3i& f : faces)
-    for (int k = 0; k < 3; ++k) {
-      const auto [slot, inserted] = speck.try_emplace(pieces.root(f[k]), true);
-      if (points[f[k]].z() > height) slot->second = false;
-    }
-  std::vector<Eigen::Vector3i> kept;
+  std::vector<std::uint8_t> high(points.size(), 0);  // per piece's root: a vertex above `height`
+  for (int v = 0; v < static_cast<int>(points.size()); ++v)
+    if (points[v].z() > height) high[pieces.root(v)] = 1;
+  Triangles kept;
   kept.reserve(faces.size());
   for (const Eigen::Vector3i& f : faces)
-    if (!speck[pieces.root(f[0])]) kept.push_back(f);
+    if (high[pieces.root(f[0])]) kept.push_back(f);
   if (kept.size() == faces.size()) return;
   std::vector<int> renumbered(points.size(), -1);
   std::vector<Eigen::Vector3d> used;
   for (Eigen::Vector3i& f : kept)
-    for (int k = 0; k < 3; ++k) {
-      if (renumbered[f[k]] < 0) renumbered[f[k]] = static_cast<int>(used.size()), used.push_back(points[f[k]]);
-      f[k] = renumbered[f[k]];
+    for (int& v : f) {
+      if (renumbered[v] < 0) renumbered[v] = static_cast<int>(used.size()), used.push_back(points[v]);
+      v = renumbered[v];
     }
   points = std::move(used);
   faces = std::move(kept);

@@ -48,6 +48,8 @@ nlohmann::json solid_report(const Printable& p, Undercuts undercuts) {
   solid["seconds"] = f.seconds;
   if (undercuts == Undercuts::Keep)
     solid.update({{"voxel_mm", f.voxel_mm}, {"voxels", f.voxels}, {"faces_voxelized", f.faces_voxelized},
+                  {"simplified_tiles", f.simplified_tiles}, {"tiles_restored", f.tiles_restored},
+                  {"frozen_vertices", f.frozen_vertices},
                   {"holes_closed", f.holes_closed},
                   {"thin_faces", f.thin_faces}, {"thin_area_mm2", f.thin_area_mm2}, {"top_scale", f.top_scale}});
   else
@@ -227,9 +229,12 @@ std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& 
 
 }  // namespace
 
-Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map, SolidFigures* figures) {
+Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map, SolidFigures* figures,
+                 const ProgressFn& progress) {
   validate_print_params(params);
   validate_mesh(relief_mm);
+  const StepFn step = stage_steps("plate", progress);
+  step("sampling the front", 0.0);
   const FrontSamples s = sample_front(relief_mm, params);
   if (height_map) {
     const double top = *std::max_element(s.height.begin(), s.height.end());
@@ -251,10 +256,13 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   const std::vector<std::uint8_t> cell = plate_cells(s, params);
   Mesh top;
   if (params.undercuts == Undercuts::Keep) {
-    const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm);
+    const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm, step_range(step, 0.0, 0.95));
     made.voxel_mm = kept.voxel_mm;
     made.voxels = kept.active_voxels;
     made.faces_voxelized = kept.faces_voxelized;
+    made.simplified_tiles = kept.lean.tiles;
+    made.tiles_restored = kept.lean.tiles_restored;
+    made.frozen_vertices = kept.lean.frozen_vertices;
     made.holes_closed = kept.holes_closed;
     made.thin_faces = kept.thin_faces;
     made.thin_area_mm2 = kept.thin_area_mm2;
@@ -270,6 +278,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
     made.front_error_mm = front.error;
     top = front.top;
   }
+  step("closing with the plate", 0.95);
   const Mesh solid = close_with_plate(top, params.base_mm);
   made.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (figures) *figures = made;
@@ -312,7 +321,7 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.margin_mm = plate_margin_mm(out.relief, print_params);
   out.result = solver.relief();
   run_stage("plate", progress, 0.0, out.result.seconds,
-            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures); });
+            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures, progress); });
   return out;
 }
 

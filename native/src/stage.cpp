@@ -1,6 +1,8 @@
 #include "stage.hpp"
 
+#include <algorithm>
 #include <map>
+#include <memory>
 
 namespace rilievo {
 
@@ -20,6 +22,27 @@ std::string stage_activity(const std::string& stage) {
   };
   const auto found = activities.find(stage);
   return found != activities.end() ? found->second : "the stage '" + stage + "'";
+}
+
+StepFn stage_steps(const std::string& stage, const ProgressFn& progress) {
+  if (!progress) return [](const char*, double) {};
+  struct Last {
+    std::string step;
+    std::chrono::steady_clock::time_point told;
+  };
+  auto last = std::make_shared<Last>();
+  return [stage, progress, last](const char* step, double fraction) {
+    const auto now = std::chrono::steady_clock::now();
+    if (last->step == step && fraction < 1.0 && now - last->told < std::chrono::milliseconds(100)) return;
+    last->step = step;
+    last->told = now;
+    if (!progress({stage, std::nullopt, std::clamp(fraction, 0.0, 1.0), step}))
+      throw Cancelled("while " + stage_activity(stage) + " (" + step + ")");
+  };
+}
+
+StepFn step_range(const StepFn& step, double from, double to) {
+  return [step, from, to](const char* name, double fraction) { step(name, from + (to - from) * fraction); };
 }
 
 }  // namespace rilievo

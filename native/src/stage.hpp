@@ -4,6 +4,7 @@
 #include <rilievo/relief.hpp>
 
 #include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,17 @@ namespace rilievo {
 
 // What a stage does, as messages say it: "solving the attachment" for "solve".
 std::string stage_activity(const std::string& stage);
+
+// What a long stage calls on its way: `step` ("meshing") and how far through the stage it is,
+// 0 to 1. Throws Cancelled when the run is to stop. Called on the stage's own thread only.
+using StepFn = std::function<void(const char* step, double fraction)>;
+
+// The StepFn that tells `progress` of `stage`'s steps: each new step, the end of each, and
+// otherwise at most ten times a second. Without `progress`, it does nothing.
+StepFn stage_steps(const std::string& stage, const ProgressFn& progress);
+
+// A part of a stage as a StepFn of its own: its fractions 0 to 1 are the stage's `from` to `to`.
+StepFn step_range(const StepFn& step, double from, double to);
 
 // Tells `progress` that `stage` starts, runs `work`, appends its wall time to `seconds` and tells
 // `progress` it ended. Throws Cancelled when `progress` returns false at either boundary; what

@@ -21,17 +21,20 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/util/NullInterrupter.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <exception>
 #include <cmath>
 #include <cstdint>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <set>
+#include <thread>
 #include <unordered_map>
-#include <unordered_set>
 
 namespace rilievo {
 
@@ -86,15 +89,21 @@ Soup cut_below(const Mesh& relief, double floor) {
 // Every chain of boundary edges (edges of one face) closed by a fan from its centroid: the
 // relief's holes and the cut, so that the flood fill finds the inside. Returns the chains closed.
 int close_boundaries(Soup& soup) {
-  std::map<std::pair<int, int>, int> uses;
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(3 * soup.faces.size());
   for (const Eigen::Vector3i& f : soup.faces)
     for (int k = 0; k < 3; ++k) {
       const int a = f[k], b = f[(k + 1) % 3];
-      ++uses[{std::min(a, b), std::max(a, b)}];
+      edges.emplace_back(std::min(a, b), std::max(a, b));
     }
-  std::unordered_map<int, std::vector<int>> next;
-  for (const auto& [edge, count] : uses)
-    if (count == 1) next[edge.first].push_back(edge.second), next[edge.second].push_back(edge.first);
+  std::sort(edges.begin(), edges.end());
+  std::map<int, std::vector<int>> next;
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i + 1;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) next[edges[i].first].push_back(edges[i].second), next[edges[i].second].push_back(edges[i].first);
+    i = j;
+  }
   std::set<std::pair<int, int>> used;
   const auto take = [&](int a, int b) { return used.insert({std::min(a, b), std::max(a, b)}).second; };
   int chains = 0;
@@ -132,8 +141,39 @@ openvdb::Vec3s to_index(const Eigen::Vector3d& p, double h) {
   return openvdb::Vec3s(static_cast<float>(p.x() / h), static_cast<float>(p.y() / h), static_cast<float>(p.z() / h - 0.5));
 }
 
+// OpenVDB's interrupter for a StepFn: asks it on the thread that made it (where the ProgressFn
+// may be called), and its worker threads read the answer.
+class StepInterrupter : public openvdb::util::NullInterrupter {
+ public:
+  StepInterrupter(const StepFn& step, const char* name) : step_(step), name_(name), owner_(std::this_thread::get_id()) {}
+  bool wasInterrupted(int percent = -1) override {
+    if (percent >= 0) fraction_ = percent / 100.0;
+    if (!stopped_ && std::this_thread::get_id() == owner_) {
+      try {
+        step_(name_, fraction_);
+      } catch (...) {
+        stop_ = std::current_exception();
+        stopped_ = true;
+      }
+    }
+    return stopped_;
+  }
+  // After the work: what the StepFn threw (Cancelled), if it threw.
+  void rethrow() const {
+    if (stopped_) std::rethrow_exception(stop_);
+  }
+
+ private:
+  StepFn step_;
+  const char* name_;
+  std::thread::id owner_;
+  std::atomic<double> fraction_{0.0};
+  std::atomic<bool> stopped_{false};
+  std::exception_ptr stop_;
+};
+
 Grid::Ptr distance_field(const Soup& soup, const std::vector<int>& faces, const openvdb::math::Transform& transform,
-                         double h, int flags, float band) {
+                         double h, int flags, float band, const StepFn& step, const char* name) {
   std::vector<openvdb::Vec3s> points;
   points.reserve(soup.points.size());
   for (const Eigen::Vector3d& p : soup.points) points.push_back(to_index(p, h));
@@ -144,135 +184,32 @@ Grid::Ptr distance_field(const Soup& soup, const std::vector<int>& faces, const 
     triangles.emplace_back(t[0], t[1], t[2]);
   }
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
-  return openvdb::tools::meshToVolume<Grid>(adapter, transform, band, band, flags);
+  StepInterrupter interrupter(step, name);
+  Grid::Ptr field = openvdb::tools::meshToVolume<Grid>(interrupter, adapter, transform, band, band, flags);
+  interrupter.rethrow();
+  return field;
 }
 
 // The six tetrahedra of a cube around its diagonal 0–7 (corner bits: x 1, y 2, z 4); every cube
 // splits its faces along the same diagonals, so neighbours' tetrahedra meet face to face.
 constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 3, 2, 7}, {0, 2, 6, 7}, {0, 6, 4, 7}, {0, 4, 5, 7}, {0, 5, 1, 7}};
 
-// Where the boundary passes through a vertex twice (two parts of the footprint meeting at a
-// point), the plate's faces there would pinch the solid: each fan of faces around it gets a vertex
-// of its own, moved `step` in the plane towards that fan, so the footprints no longer touch.
-Mesh unpinched(const Mesh& surface, double step) {
-  const Faces& faces = surface.faces;
-  std::unordered_map<int, int> leaving;  // boundary edges that start at each vertex
-  for (const auto& [a, b] : boundary_edges(faces)) ++leaving[a];
-  std::unordered_map<int, std::vector<Eigen::Index>> around;
-  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+// The directed edges of `faces` with both ends on the plane z = 0: once the plane is opened
+// (open_at_plane), the surface's border, where the plate meets it.
+std::vector<std::array<int, 2>> edges_on_plane(const std::vector<Eigen::Vector3d>& points, const Triangles& faces) {
+  std::vector<std::array<int, 2>> edges;
+  for (const Eigen::Vector3i& f : faces)
     for (int k = 0; k < 3; ++k)
-      if (leaving.count(faces(f, k)) && leaving[faces(f, k)] > 1) around[faces(f, k)].push_back(f);
-  std::vector<Eigen::Vector3d> points;
-  for (Eigen::Index v = 0; v < surface.vertices.rows(); ++v) points.push_back(surface.vertices.row(v).transpose());
-  Faces out = faces;
-  for (const auto& [v, incident] : around) {
-    // Fans: faces around v joined across the edges from v they share.
-    DisjointSets fans(static_cast<int>(incident.size()));
-    std::unordered_map<int, int> by_neighbour;
-    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-      for (int k = 0; k < 3; ++k) {
-        const int w = faces(incident[i], k);
-        if (w == v) continue;
-        const auto [found, added] = by_neighbour.emplace(w, i);
-        if (!added) fans.join(found->second, i);
-      }
-    std::unordered_map<int, std::pair<Eigen::Vector3d, int>> towards;  // each fan's corners' sum, count
-    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-      for (int k = 0; k < 3; ++k) {
-        auto& [sum, count] = towards[fans.root(i)];
-        if (count == 0) sum.setZero();
-        sum += points[faces(incident[i], k)], ++count;
-      }
-    const Eigen::Vector3d at = points[v];
-    bool first = true;  // the first fan keeps v itself: no vertex is left without a face
-    for (auto& [fan, direction] : towards) {
-      Eigen::Vector3d shift = direction.first / direction.second - at;
-      shift.z() = 0.0;
-      if (first) {
-        points[v] = at + step * shift.normalized();
-        first = false;
-        continue;
-      }
-      points.push_back(at + step * shift.normalized());
-      const int copy = static_cast<int>(points.size()) - 1;
-      for (int i = 0; i < static_cast<int>(incident.size()); ++i)
-        if (fans.root(i) == fan)
-          for (int k = 0; k < 3; ++k)
-            if (out(incident[i], k) == v) out(incident[i], k) = copy;
-    }
-  }
-  return {vertices_from_rows(points), out};
+      if (points[f[k]].z() == 0.0 && points[f[(k + 1) % 3]].z() == 0.0) edges.push_back({f[k], f[(k + 1) % 3]});
+  return edges;
 }
 
-}  // namespace
-
-KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
-  static std::once_flag initialised;
-  std::call_once(initialised, [] { openvdb::initialize(); });
-  KeptSurface out;
-  // Voxels of the resolution: half of it measured no closer to the relief (the simplification's
-  // tolerance dominates) and made four times the faces to collapse.
-  const double h = resolution_mm, thick = 0.5 * resolution_mm;
-  out.voxel_mm = h;
-  if (!(relief_mm.vertices.col(2).maxCoeff() > 0.0))
-    throw InputError("nothing of the relief is above the plane: there is no solid to build");
-
-  // The narrow band holds about six voxels across every square of surface a voxel wide: refused
-  // up front where that outgrows what the relief's size justifies (a model a metre wide at 0.1 mm).
-  {
-    double area = 0.0;
-    for (Eigen::Index f = 0; f < relief_mm.faces.rows(); ++f) {
-      const Eigen::Vector3d a = relief_mm.vertices.row(relief_mm.faces(f, 0)), b = relief_mm.vertices.row(relief_mm.faces(f, 1)),
-                            c = relief_mm.vertices.row(relief_mm.faces(f, 2));
-      area += 0.5 * (b - a).cross(c - a).norm();
-    }
-    constexpr double most_voxels = 2e8;  // about 4 GB with the meshing's tables
-    const double voxels = 6.0 * area / (h * h);
-    if (voxels > most_voxels)
-      throw InputError("keeping the undercuts at a resolution of " + std::to_string(resolution_mm) + " mm would take about " +
-                       std::to_string(static_cast<long long>(voxels / 1e6)) + " million voxels: choose a resolution of at least " +
-                       std::to_string(std::sqrt(6.0 * area / most_voxels)) + " mm, a smaller size, or fill the undercuts");
-  }
-  Soup soup = cut_below(relief_mm, -1.5 * h);
-  const int relief_faces = static_cast<int>(soup.faces.size());
-  out.holes_closed = close_boundaries(soup);
-  openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(h);
-  transform->postTranslate(openvdb::Vec3d(0.0, 0.0, 0.5 * h));
-  std::vector<int> all(soup.faces.size());
-  for (size_t f = 0; f < all.size(); ++f) all[f] = static_cast<int>(f);
-  const Grid::Ptr field = distance_field(soup, all, *transform, h, 0, 3.0f);
-
-  // Thin parts: faces with the outside on both sides a resolution away.
-  std::vector<int> thin;
-  {
-    openvdb::tools::GridSampler<Grid, openvdb::tools::BoxSampler> sample(*field);
-    for (int f = 0; f < relief_faces; ++f) {
-      const Eigen::Vector3i& t = soup.faces[f];
-      const Eigen::Vector3d a = soup.points[t[0]], b = soup.points[t[1]], c = soup.points[t[2]];
-      const Eigen::Vector3d cross = (b - a).cross(c - a);
-      const double area2 = cross.norm();
-      if (!(area2 > 0.0)) continue;
-      const Eigen::Vector3d centre = (a + b + c) / 3.0, step = 0.9 * resolution_mm * cross / area2;
-      const auto at = [&](const Eigen::Vector3d& p) { return sample.wsSample(openvdb::Vec3d(p.x(), p.y(), p.z())); };
-      if (at(centre + step) > 0.0f && at(centre - step) > 0.0f && centre.z() > 0.0) {
-        thin.push_back(f);
-        out.thin_area_mm2 += 0.5 * area2;
-      }
-    }
-    out.thin_faces = static_cast<int>(thin.size());
-  }
-  Grid::Ptr shell;
-  if (!thin.empty())
-    shell = distance_field(soup, thin, *transform, h, openvdb::tools::UNSIGNED_DISTANCE_FIELD,
-                           static_cast<float>(thick / h + 2.0));
-
-  openvdb::MaskGrid cells(false);
-  cells.topologyUnion(*field);
-  if (shell) cells.topologyUnion(*shell);
-  cells.tree().voxelizeActiveTiles();
-  out.active_voxels = static_cast<long long>(cells.activeVoxelCount());
-
-  Grid::ConstAccessor field_at = field->getConstAccessor();
+// The field's surface by marching tetrahedra over the active voxels of `cells`: the relief's
+// `field`, less half a resolution around the thin parts' `shell`, cut at z >= 0; every vertex on
+// a grid edge, shared by the faces around it. Faces on the plane are left out.
+void march(const Grid& field, const Grid* shell, const openvdb::MaskGrid& cells, double h, double thick,
+           std::vector<Eigen::Vector3d>& points, Triangles& faces, const StepFn& step) {
+  Grid::ConstAccessor field_at = field.getConstAccessor();
   std::optional<Grid::ConstAccessor> shell_at;
   if (shell) shell_at.emplace(shell->getConstAccessor());
   // No value nearer zero than a thousandth of a voxel: a vertex nearer a grid point than that would
@@ -288,31 +225,45 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
     return std::abs(v) < least ? (v < 0.0 ? -least : least) : v;
   };
 
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector3i> faces;
   std::unordered_map<std::uint64_t, int> on_edge;
   constexpr std::int64_t offset = 1 << 19;
   const auto key = [&](const openvdb::Coord& p, int direction) {
     return (static_cast<std::uint64_t>(p.x() + offset) << 43) | (static_cast<std::uint64_t>(p.y() + offset) << 23) |
            (static_cast<std::uint64_t>(p.z() + offset) << 3) | static_cast<std::uint64_t>(direction);
   };
+  // The grid's points, each moved across the plane by a thousandth of a voxel at most, the same
+  // way on every run: a level surface crosses the voxels in whole rows of points on one line, and
+  // the simplifier's collapses onto such a line leave faces of no area. So little keeps every
+  // tetrahedron the right way out, so the surface stays closed, manifold and embedded, and every
+  // layer at its height (the plane's vertices at z = 0).
+  const auto lattice = [h](const openvdb::Coord& p) {
+    std::uint64_t bits = (static_cast<std::uint64_t>(p.x() + offset) * 0x9e3779b97f4a7c15ull) ^
+                         (static_cast<std::uint64_t>(p.y() + offset) * 0xc2b2ae3d27d4eb4full) ^
+                         (static_cast<std::uint64_t>(p.z() + offset) * 0x165667b19e3779f9ull);
+    bits ^= bits >> 29, bits *= 0xbf58476d1ce4e5b9ull, bits ^= bits >> 32;
+    const double dx = 1e-3 * (static_cast<double>(bits & 0xffff) / 32767.5 - 1.0);
+    const double dy = 1e-3 * (static_cast<double>((bits >> 16) & 0xffff) / 32767.5 - 1.0);
+    return Eigen::Vector3d(h * (p.x() + dx), h * (p.y() + dy), h * (p.z() + 0.5));
+  };
   const auto vertex = [&](const openvdb::Coord& p, double vp, const openvdb::Coord& q, double vq) {
     const bool p_first = p < q;
     const openvdb::Coord& low = p_first ? p : q;
     const openvdb::Coord d = (p_first ? q : p) - low;
-    const std::uint64_t k = key(low, d.x() | d.y() << 1 | d.z() << 2);
-    const auto found = on_edge.find(k);
-    if (found != on_edge.end()) return found->second;
-    const double v_low = p_first ? vp : vq, v_high = p_first ? vq : vp;
-    const double t = v_low / (v_low - v_high);
-    points.emplace_back(h * (low.x() + t * d.x()), h * (low.y() + t * d.y()), h * (low.z() + t * d.z() + 0.5));
-    const int index = static_cast<int>(points.size()) - 1;
-    on_edge.emplace(k, index);
-    return index;
+    const auto [found, added] = on_edge.try_emplace(key(low, d.x() | d.y() << 1 | d.z() << 2), static_cast<int>(points.size()));
+    if (added) {
+      const double v_low = p_first ? vp : vq, v_high = p_first ? vq : vp;
+      const double t = v_low / (v_low - v_high);
+      const Eigen::Vector3d a = lattice(low), b = lattice(low + d);
+      points.push_back(a + t * (b - a));
+    }
+    return found->second;
   };
-  on_edge.reserve(static_cast<size_t>(out.active_voxels / 2));
+  const double voxels = static_cast<double>(cells.activeVoxelCount());
+  on_edge.reserve(static_cast<size_t>(voxels / 2));
 
+  long long visited = 0;
   for (auto voxel = cells.cbeginValueOn(); voxel; ++voxel) {
+    if ((++visited & 0xffff) == 0) step("meshing", visited / voxels);
     const openvdb::Coord base = voxel.getCoord();
     if (base.z() < -1) continue;  // wholly below the plane
     std::array<openvdb::Coord, 8> corner;
@@ -325,28 +276,29 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
     }
     if (!inside || !outside) continue;
     for (const auto& tet : kTets) {
-      std::array<int, 4> in{}, out_{};
+      std::array<int, 4> in{}, out{};
       int n_in = 0, n_out = 0;
-      for (const int c : tet) (v[c] < 0.0 ? in[n_in++] : out_[n_out++]) = c;
+      for (const int c : tet) (v[c] < 0.0 ? in[n_in++] : out[n_out++]) = c;
       if (n_in == 0 || n_out == 0) continue;
       Eigen::Vector3d in_centre = Eigen::Vector3d::Zero(), out_centre = Eigen::Vector3d::Zero();
       for (int k = 0; k < n_in; ++k) in_centre += Eigen::Vector3d(corner[in[k]].x(), corner[in[k]].y(), corner[in[k]].z());
-      for (int k = 0; k < n_out; ++k)
-        out_centre += Eigen::Vector3d(corner[out_[k]].x(), corner[out_[k]].y(), corner[out_[k]].z());
+      for (int k = 0; k < n_out; ++k) out_centre += Eigen::Vector3d(corner[out[k]].x(), corner[out[k]].y(), corner[out[k]].z());
       const Eigen::Vector3d outward = out_centre / n_out - in_centre / n_in;
       const auto emit = [&](int a, int b, int c) {
+        // The faces on the plane give way to the plate; what bounds them stays, at z = 0 exactly.
+        if (points[a].z() == 0.0 && points[b].z() == 0.0 && points[c].z() == 0.0) return;
         const Eigen::Vector3d normal = (points[b] - points[a]).cross(points[c] - points[a]);
         if (normal.dot(outward) < 0.0) std::swap(b, c);
         faces.emplace_back(a, b, c);
       };
       const auto cut = [&](int a, int b) { return vertex(corner[a], v[a], corner[b], v[b]); };
       if (n_in == 1 || n_out == 1) {
-        const int apex = n_in == 1 ? in[0] : out_[0];
-        const std::array<int, 4>& others = n_in == 1 ? out_ : in;
+        const int apex = n_in == 1 ? in[0] : out[0];
+        const std::array<int, 4>& others = n_in == 1 ? out : in;
         emit(cut(apex, others[0]), cut(apex, others[1]), cut(apex, others[2]));
       } else {
         // Two and two: the quad in0–out0, in0–out1, in1–out1, in1–out0, split along its shorter diagonal.
-        const int q0 = cut(in[0], out_[0]), q1 = cut(in[0], out_[1]), q2 = cut(in[1], out_[1]), q3 = cut(in[1], out_[0]);
+        const int q0 = cut(in[0], out[0]), q1 = cut(in[0], out[1]), q2 = cut(in[1], out[1]), q3 = cut(in[1], out[0]);
         if ((points[q0] - points[q2]).squaredNorm() <= (points[q1] - points[q3]).squaredNorm())
           emit(q0, q1, q2), emit(q0, q2, q3);
         else
@@ -354,55 +306,170 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm) {
       }
     }
   }
+  step("meshing", 1.0);
+}
 
-  // The faces on the plane give way to the plate; what bounds them stays, at z = 0 exactly.
-  std::vector<Eigen::Vector3i> kept;
-  kept.reserve(faces.size());
-  for (const Eigen::Vector3i& f : faces)
-    if (!(points[f[0]].z() == 0.0 && points[f[1]].z() == 0.0 && points[f[2]].z() == 0.0)) kept.push_back(f);
-  // Where the solid touches the plane from above, along an edge of faces kept on both sides or
-  // at a vertex that bounds none of the faces left out, it would touch the plate: such an edge
-  // gets a midpoint and such a vertex is lifted, a hundredth of a voxel; a vertex two fans share
-  // is parted by as much.
-  const double lift = 0.01 * h;
-  {
-    std::unordered_set<std::uint64_t> half_edges;
-    const auto pack = [](int a, int b) { return static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b); };
-    for (const Eigen::Vector3i& f : kept)
-      for (int k = 0; k < 3; ++k) half_edges.insert(pack(f[k], f[(k + 1) % 3]));
-    // The boundary's vertices; the splits below are of edges faces share, so they stay as they are.
-    std::unordered_set<int> bounding;
-    for (const Eigen::Vector3i& f : kept)
-      for (int k = 0; k < 3; ++k)
-        if (!half_edges.count(pack(f[(k + 1) % 3], f[k]))) bounding.insert(f[k]), bounding.insert(f[(k + 1) % 3]);
-    std::unordered_map<std::uint64_t, int> midpoint;
-    const size_t before_split = kept.size();
-    for (size_t f = 0; f < before_split; ++f)
-      for (int k = 0; k < 3; ++k) {
-        const int a = kept[f][k], b = kept[f][(k + 1) % 3], c = kept[f][(k + 2) % 3];
-        if (!(points[a].z() == 0.0 && points[b].z() == 0.0) || !half_edges.count(pack(b, a))) continue;
-        const std::uint64_t edge = pack(std::min(a, b), std::max(a, b));
-        auto found = midpoint.find(edge);
-        if (found == midpoint.end()) {
-          Eigen::Vector3d m = 0.5 * (points[a] + points[b]);
-          m.z() = lift;
-          points.push_back(m);
-          found = midpoint.emplace(edge, static_cast<int>(points.size()) - 1).first;
-        }
-        kept[f] = Eigen::Vector3i(a, found->second, c);
-        kept.emplace_back(found->second, b, c);
-        break;  // a face has at most one such edge: three vertices on the plane would have left it out
-      }
-    for (const Eigen::Vector3i& f : kept)
-      for (int k = 0; k < 3; ++k)
-        if (points[f[k]].z() == 0.0 && !bounding.count(f[k])) points[f[k]].z() = lift;
+// Where the solid touches the plane from above, along an edge of faces kept on both sides or at a
+// vertex that bounds none of the faces left out, it would touch the plate: such an edge gets a
+// midpoint and such a vertex is lifted, by `lift`. Afterwards every edge on the plane is the border.
+void open_at_plane(std::vector<Eigen::Vector3d>& points, Triangles& faces, double lift) {
+  struct OnPlane {
+    std::uint64_t edge;  // a << 32 | b, as its face runs it
+    int face, corner;
+  };
+  std::vector<OnPlane> on_plane;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = faces[f][k], b = faces[f][(k + 1) % 3];
+      if (points[a].z() == 0.0 && points[b].z() == 0.0)
+        on_plane.push_back({static_cast<std::uint64_t>(a) << 32 | static_cast<std::uint32_t>(b), f, k});
+    }
+  std::sort(on_plane.begin(), on_plane.end(), [](const OnPlane& x, const OnPlane& y) { return x.edge < y.edge; });
+  const auto has = [&](std::uint64_t edge) {
+    const auto found = std::lower_bound(on_plane.begin(), on_plane.end(), edge,
+                                        [](const OnPlane& x, std::uint64_t e) { return x.edge < e; });
+    return found != on_plane.end() && found->edge == edge;
+  };
+  std::vector<std::uint8_t> bounding(points.size(), 0);
+  std::map<std::pair<int, int>, int> midpoint;
+  for (const OnPlane& e : on_plane) {
+    const int a = static_cast<int>(e.edge >> 32), b = static_cast<int>(e.edge & 0xffffffffu);
+    if (!has(static_cast<std::uint64_t>(b) << 32 | static_cast<std::uint32_t>(a))) {
+      bounding[a] = bounding[b] = 1;
+      continue;
+    }
+    // Kept on both sides: split, each face into two (a face has at most one such edge: three
+    // vertices on the plane would have left it out).
+    const auto [found, added] = midpoint.try_emplace({std::min(a, b), std::max(a, b)}, static_cast<int>(points.size()));
+    if (added) {
+      Eigen::Vector3d m = 0.5 * (points[a] + points[b]);
+      m.z() = lift;
+      points.push_back(m);
+    }
+    const int c = faces[e.face][(e.corner + 2) % 3];
+    faces[e.face] = Eigen::Vector3i(a, found->second, c);
+    faces.emplace_back(found->second, b, c);
   }
-  drop_specks(points, kept, 0.5 * h);
-  if (kept.empty()) throw InputError("nothing of the relief is above the plane: there is no solid to build");
-  // Unpinched before the simplification, which needs a polygon mesh (no vertex two fans share).
-  out.surface = unpinched({vertices_from_rows(points), faces_from_rows(kept)}, lift);
-  out.faces_voxelized = static_cast<long long>(kept.size());
-  simplify_within(out.surface, 0.25 * resolution_mm, least);
+  for (size_t v = 0; v < bounding.size(); ++v)
+    if (points[v].z() == 0.0 && !bounding[v]) points[v].z() = lift;
+}
+
+// Where the border passes through a vertex twice (two parts of the footprint meeting at a point),
+// the plate's faces there would pinch the solid: each fan of faces around it gets a vertex of its
+// own, moved `shift` in the plane towards that fan, so the footprints no longer touch.
+void unpinch(std::vector<Eigen::Vector3d>& points, Triangles& faces, double shift) {
+  std::unordered_map<int, int> leaving;  // border edges that start at each vertex
+  for (const auto& [a, b] : edges_on_plane(points, faces)) ++leaving[a];
+  std::unordered_map<int, std::vector<int>> around;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (const auto found = leaving.find(faces[f][k]); found != leaving.end() && found->second > 1)
+        around[faces[f][k]].push_back(f);
+  for (const auto& [v, incident] : around) {
+    // Fans: faces around v joined across the edges from v they share.
+    DisjointSets fans(static_cast<int>(incident.size()));
+    std::unordered_map<int, int> by_neighbour;
+    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const int w = faces[incident[i]][k];
+        if (w == v) continue;
+        const auto [found, added] = by_neighbour.emplace(w, i);
+        if (!added) fans.join(found->second, i);
+      }
+    std::map<int, std::pair<Eigen::Vector3d, int>> towards;  // each fan's corners' sum, count
+    for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+      for (int k = 0; k < 3; ++k) {
+        auto& [sum, count] = towards[fans.root(i)];
+        if (count == 0) sum.setZero();
+        sum += points[faces[incident[i]][k]], ++count;
+      }
+    const Eigen::Vector3d at = points[v];
+    bool first = true;  // the first fan keeps v itself: no vertex is left without a face
+    for (auto& [fan, direction] : towards) {
+      Eigen::Vector3d away = direction.first / direction.second - at;
+      away.z() = 0.0;
+      if (first) {
+        points[v] = at + shift * away.normalized();
+        first = false;
+        continue;
+      }
+      points.push_back(at + shift * away.normalized());
+      const int copy = static_cast<int>(points.size()) - 1;
+      for (int i = 0; i < static_cast<int>(incident.size()); ++i)
+        if (fans.root(i) == fan)
+          for (int k = 0; k < 3; ++k)
+            if (faces[incident[i]][k] == v) faces[incident[i]][k] = copy;
+    }
+  }
+}
+
+}  // namespace
+
+KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step) {
+  static std::once_flag initialised;
+  std::call_once(initialised, [] { openvdb::initialize(); });
+  KeptSurface out;
+  // Voxels of the resolution: half of it measured no closer to the relief (the simplification's
+  // tolerance dominates) and made four times the faces to collapse.
+  const double h = resolution_mm, thick = 0.5 * resolution_mm;
+  out.voxel_mm = h;
+  if (!(relief_mm.vertices.col(2).maxCoeff() > 0.0))
+    throw InputError("nothing of the relief is above the plane: there is no solid to build");
+
+  step("volume", 0.0);
+  Soup soup = cut_below(relief_mm, -1.5 * h);
+  const int relief_faces = static_cast<int>(soup.faces.size());
+  out.holes_closed = close_boundaries(soup);
+  openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(h);
+  transform->postTranslate(openvdb::Vec3d(0.0, 0.0, 0.5 * h));
+  std::vector<int> all(soup.faces.size());
+  for (size_t f = 0; f < all.size(); ++f) all[f] = static_cast<int>(f);
+  const Grid::Ptr field = distance_field(soup, all, *transform, h, 0, 3.0f, step_range(step, 0.0, 0.15), "volume");
+
+  // Thin parts: faces with the outside on both sides a resolution away.
+  step("thin parts", 0.15);
+  std::vector<int> thin;
+  {
+    openvdb::tools::GridSampler<Grid, openvdb::tools::BoxSampler> sample(*field);
+    for (int f = 0; f < relief_faces; ++f) {
+      const Eigen::Vector3i& t = soup.faces[f];
+      const Eigen::Vector3d a = soup.points[t[0]], b = soup.points[t[1]], c = soup.points[t[2]];
+      const Eigen::Vector3d cross = (b - a).cross(c - a);
+      const double area2 = cross.norm();
+      if (!(area2 > 0.0)) continue;
+      const Eigen::Vector3d centre = (a + b + c) / 3.0, offset = 0.9 * resolution_mm * cross / area2;
+      const auto at = [&](const Eigen::Vector3d& p) { return sample.wsSample(openvdb::Vec3d(p.x(), p.y(), p.z())); };
+      if (at(centre + offset) > 0.0f && at(centre - offset) > 0.0f && centre.z() > 0.0) {
+        thin.push_back(f);
+        out.thin_area_mm2 += 0.5 * area2;
+      }
+    }
+    out.thin_faces = static_cast<int>(thin.size());
+  }
+  Grid::Ptr shell;
+  if (!thin.empty())
+    shell = distance_field(soup, thin, *transform, h, openvdb::tools::UNSIGNED_DISTANCE_FIELD,
+                           static_cast<float>(thick / h + 2.0), step_range(step, 0.15, 0.2), "thin parts");
+  soup = {};
+
+  openvdb::MaskGrid cells(false);
+  cells.topologyUnion(*field);
+  if (shell) cells.topologyUnion(*shell);
+  cells.tree().voxelizeActiveTiles();
+  out.active_voxels = static_cast<long long>(cells.activeVoxelCount());
+
+  std::vector<Eigen::Vector3d> points;
+  Triangles faces;
+  march(*field, shell.get(), cells, h, thick, points, faces, step_range(step, 0.2, 0.35));
+  step("opening the plane", 0.35);
+  open_at_plane(points, faces, 0.01 * h);
+  drop_specks(points, faces, 0.5 * h);
+  if (faces.empty()) throw InputError("nothing of the relief is above the plane: there is no solid to build");
+  // Unpinched before the simplification, which needs a manifold (no vertex two fans share).
+  unpinch(points, faces, 0.01 * h);
+  out.faces_voxelized = static_cast<long long>(faces.size());
+  out.lean = simplify_within(points, faces, 0.25 * resolution_mm, h, step_range(step, 0.4, 1.0));
+  out.surface = {vertices_from_rows(points), faces_from_rows(faces)};
   return out;
 }
 

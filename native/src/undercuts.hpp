@@ -1,6 +1,7 @@
 #pragma once
 // The relief kept as it is, undercuts and all: its solid above the plane as a narrow-band level
 // set (OpenVDB), meshed by marching tetrahedra. What the plate builder fuses with the plate.
+#include "lean_surface.hpp"
 #include "solid_plate.hpp"
 
 #include <rilievo/mesh.hpp>
@@ -17,6 +18,7 @@ struct KeptSurface {
   // within a quarter of the resolution.
   Mesh surface;
   long long faces_voxelized = 0;  // before the simplification
+  LeanFigures lean;               // the simplification's own
   double voxel_mm = 0.0;
   long long active_voxels = 0;
   int thin_faces = 0;        // faces of the relief in parts thinner than the resolution: thickened
@@ -25,8 +27,9 @@ struct KeptSurface {
 };
 
 // The relief (millimetres, relief frame) at `resolution_mm`: voxels of that, parts thinner
-// than it thickened to it. Throws InputError when nothing of the relief is above the plane.
-KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm);
+// than it thickened to it. `step` hears its steps (volume, thin parts, meshing, simplifying) as
+// fractions of it. Throws InputError when nothing of the relief is above the plane.
+KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step);
 
 // The kept surface and the plane around it inside the plate's `outline` (cell_outline of
 // `cells` on the samples x, y): one surface facing up whose boundary is the outline, ready for

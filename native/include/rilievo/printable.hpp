@@ -80,6 +80,9 @@ struct SolidFigures {
   double voxel_mm = 0.0;       // keep: the level set's voxel
   long long voxels = 0;        // keep: its active voxels
   long long faces_voxelized = 0;  // keep: the faces meshed from them, before the simplification
+  int simplified_tiles = 0;    // keep: tiles of the plane simplified (both passes)
+  int tiles_restored = 0;      // keep: of those, left unsimplified because no simplification passed its checks
+  long long frozen_vertices = 0;  // keep: vertices a failed check kept where they were
   int holes_closed = 0;        // keep: boundary loops of the relief closed before its inside was taken
   int thin_faces = 0;          // keep: faces of the relief in parts thinner than the resolution, thickened
   double thin_area_mm2 = 0.0;
@@ -109,9 +112,10 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
 // The report's "print" section: size, scale, the depth fit, the solid and the height map.
 nlohmann::json print_report(const Printable& printable, const PrintParams& params);
 
-// The solid and the height map from a relief already in millimetres (relief frame).
+// The solid and the height map from a relief already in millimetres (relief frame). `progress`
+// hears the "plate" stage's steps on the way (not its start and end) and may stop it there.
 Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map,
-                 SolidFigures* figures = nullptr);
+                 SolidFigures* figures = nullptr, const ProgressFn& progress = {});
 
 // Writes a solid as 3MF (lib3mf: millimetres, one object) or as any mesh file write_mesh_atomic
 // writes, atomically: the file is whole or not there. Throws InputError for an unknown extension.

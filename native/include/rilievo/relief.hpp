@@ -91,14 +91,16 @@ struct Relief {
 // hygiene. Throws InputError for what a run would refuse.
 InputSummary inspect_input(const Mesh& mesh, const ReliefParams& params);
 
-// A stage of a run as it starts and as it ends.
+// A stage of a run as it starts, as it ends, and on the way through its steps when it is long.
 struct StageEvent {
-  std::string stage;              // "frame", "locate", ..., "solve", "quality": the report's "seconds" keys
-  std::optional<double> seconds;  // empty as the stage starts; its wall time once it has ended
+  std::string stage;               // "frame", "locate", ..., "solve", "quality": the report's "seconds" keys
+  std::optional<double> seconds;   // its wall time once it has ended; empty before
+  std::optional<double> fraction;  // on the way: how far through the stage, 0 to 1; empty at its start and end
+  std::string step;                // on the way: what it is doing ("meshing"); empty at its start and end
 };
 
-// Hears each stage start and end. Returning false stops the run at that stage boundary: it
-// throws Cancelled (errors.hpp).
+// Hears each stage start and end, and a long stage's steps at most ten times a second. Returning
+// false stops the run there: it throws Cancelled (errors.hpp).
 using ProgressFn = std::function<bool(const StageEvent&)>;
 
 // Runs the whole pipeline once. `handles`, when given, replaces handle selection (an artist's
