@@ -140,50 +140,77 @@ def stage_label(stage):
 
 
 class StageProgress:
-    """A run's share done from the engine's stage events: the typical shares (STAGES) of the stages
-    ended, out of those the run will report, and a part of the running stage's that grows with the
-    time it has run against its typical time (from the engine's estimate of the whole run): two
-    thirds once that time has passed, nearer all of it the longer it runs (a loaded machine runs
-    slower than the estimate's), never all of it. Stages the run repeats (Make Printable's depth
-    fit re-solves) count once; the share only grows and stays below 1 until the run is done."""
+    """A run's share done from the engine's stage events: the typical shares (STAGES, or `weights`
+    where given) of the stages ended, out of those the run will report, and a part of the running
+    stage's: the fraction it says it is through (a long stage on its way), or else a part that
+    grows with the time it has run against its typical time (its share of the engine's estimate of
+    the whole run): two thirds once that time has passed, nearer all of it the longer it runs (a
+    loaded machine runs slower than the estimate's), never all of it. Stages the run repeats (Make
+    Printable's depth fit re-solves) count once; the share only grows and stays below 1 until the
+    run is done."""
 
-    def __init__(self, stages, expected_seconds):
+    def __init__(self, stages, expected_seconds, weights=None):
         self.stages = list(stages)
         self.expected_seconds = max(float(expected_seconds), 1e-3)
+        self.weights = dict(weights or {})
         self.ended = set()
         self.stage = None
         self.stage_started = None
+        self.step = None  # what the running stage says it is doing, and how far through it is
+        self.fraction = None
         self._share = 0.0
 
     def _weight(self, stage):
-        return STAGES.get(stage, ("", 1.0))[1]
+        return self.weights.get(stage, STAGES.get(stage, ("", 1.0))[1])
 
-    def heard(self, stage, seconds, when):
-        """One event: `stage` starts (seconds None) or ends, at monotonic time `when`."""
+    def heard(self, stage, seconds, when, step=None, fraction=None):
+        """One event: `stage` starts (seconds None), is on its way (`step`, `fraction`) or ends, at
+        monotonic time `when`."""
         if stage not in self.stages:
             self.stages.append(stage)
-        if seconds is None:
+        if fraction is not None:
+            if self.stage == stage:
+                self.step, self.fraction = step, float(fraction)
+        elif seconds is None:
             self.stage, self.stage_started = stage, when
+            self.step = self.fraction = None
         else:
             self.ended.add(stage)
             if self.stage == stage:
                 self.stage = None
+                self.step = self.fraction = None
 
     def share(self, now):
         total = sum(self._weight(stage) for stage in self.stages)
         done = sum(self._weight(stage) for stage in self.ended)
         if self.stage is not None and self.stage not in self.ended:
             weight = self._weight(self.stage)
-            typical = self.expected_seconds * weight / 100.0  # the weights are a first run's percents
-            running = now - self.stage_started
-            done += weight * running / (running + typical / 2.0)
+            if self.fraction is not None:
+                done += weight * self.fraction
+            else:
+                typical = self.expected_seconds * weight / total
+                running = now - self.stage_started
+                done += weight * running / (running + typical / 2.0)
         self._share = max(self._share, min(done / total, 0.99))
         return self._share
 
     def text(self, now):
-        """"Solving — 42 %": what the status bar and the panel show."""
+        """"Solving — 42 %", "Building the solid: simplifying — 61 %": what the status bar and the
+        panel show."""
         label = stage_label(self.stage) if self.stage else "Starting"
+        if self.step:
+            label = f"{label}: {self.step}"
         return f"{label} — {100.0 * self.share(now):.0f} %"
+
+
+def stage_weights(estimate):
+    """The shares a run's stages take when it makes a solid: the solid's its estimated time against
+    the relief's (STAGES' percents are a first run's), whose share grows with the resolution."""
+    solid = estimate.get("solid")
+    if not solid:
+        return {}
+    relief_seconds = max(estimate["seconds"] - solid["seconds"], 1e-3)
+    return {"plate": 100.0 * solid["seconds"] / relief_seconds}
 
 
 def megabytes(bytes_):
@@ -191,7 +218,9 @@ def megabytes(bytes_):
 
 
 def estimate_lines(dry_run):
-    """The dry run's figures for the panel: (label, value) pairs."""
+    """The dry run's figures for the panel: (label, value) pairs; with "printable" (Make
+    Printable's estimate at its settings), its solid's too, and where it does not fit, the finest
+    resolution that does (in millimetres)."""
     estimate = dry_run["estimate"]
     lines = []
     if "input" in dry_run:
@@ -202,6 +231,13 @@ def estimate_lines(dry_run):
             lines.append(("Welded", f"{source['welded_vertices']:,}"))
     lines += [("Memory", f"{megabytes(estimate['peak_bytes'])} of {megabytes(estimate['memory_limit_bytes'])}"),
               ("Time", f"about {estimate['seconds']:.1f} s")]
+    printable = dry_run.get("printable")  # Make Printable's, at its settings
+    if printable and printable.get("solid"):
+        solid = printable["solid"]
+        lines += [("Solid memory", megabytes(solid["peak_bytes"])), ("Solid time", f"about {solid['seconds']:.1f} s")]
+        if not printable["fits"] and solid.get("finest_resolution_mm") is not None:
+            finest = solid["finest_resolution_mm"]
+            lines.append(("Fits at", f"{finest:g} mm" if finest > 0 else "no resolution"))
     return lines
 
 

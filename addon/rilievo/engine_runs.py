@@ -57,10 +57,14 @@ class Request:
                                     solves=self.params.get("method") != "compress",
                                     fits_depth=self.params.get("alpha_sets_depth", True))
 
+    def estimate(self):
+        """The engine's estimate of this run (its dry run's "estimate")."""
+        return engine.estimate(self.vertices, self.triangles, inspect=False, **self.params)["estimate"]
+
     def progress(self):
         """How its share done is told: the stages to come, the engine's estimate of the run's time."""
-        seconds = engine.estimate(self.vertices, self.triangles, inspect=False)["estimate"]["seconds"]
-        return core.StageProgress(self.stages(), seconds)
+        estimate = self.estimate()
+        return core.StageProgress(self.stages(), estimate["seconds"], core.stage_weights(estimate))
 
     def gone(self):
         """Why the scene can no longer take this request's result: an object it came from was
@@ -95,6 +99,11 @@ class PrintRequest(Request):
         if self.height_map_path:
             engine.write_height_map(self.height_map_path, made["height_map"])
         return made
+
+    def estimate(self):
+        """With the solid's memory and time in it."""
+        return engine.estimate(self.vertices, self.triangles, inspect=False, **self.params,
+                               **self.print_params)["estimate"]
 
     def stages(self):
         return core.expected_stages(solves=self.params.get("method") != "compress", printing=True,

@@ -14,7 +14,8 @@ class EngineJob:
     """Runs `work(progress, cancel)` in a daemon thread; `result` or `error` is set when `done`.
 
     The engine calls `progress(stage, seconds)` from the worker as each stage starts (seconds None)
-    and ends, and stops at the next stage boundary once `cancel` is set.
+    and ends, and `progress(stage, None, step=, fraction=)` on the way through a long one; it stops
+    at the next of those once `cancel` is set.
     """
 
     def __init__(self, work):
@@ -22,7 +23,7 @@ class EngineJob:
         self.error = None
         self.done = False
         self.stage = None  # the stage running now
-        self.events = []  # (stage, seconds or None, monotonic time), as the engine reported them
+        self.events = []  # (stage, seconds or None, monotonic time, step, fraction), as the engine told them
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
         self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
@@ -34,9 +35,9 @@ class EngineJob:
         RUNNING.add(self)
         self._thread.start()
 
-    def _progress(self, stage, seconds):
-        self.events.append((stage, seconds, time.monotonic()))
-        if seconds is None:
+    def _progress(self, stage, seconds, step=None, fraction=None):
+        self.events.append((stage, seconds, time.monotonic(), step, fraction))
+        if seconds is None and fraction is None:
             self.stage = stage
 
     def _run(self, work):
@@ -53,11 +54,11 @@ class EngineJob:
         events = self.events[self._heard:]  # the worker only appends: a slice is a consistent copy
         self._heard += len(events)
         if self.progress is not None:
-            for stage, seconds, when in events:
-                self.progress.heard(stage, seconds, when)
+            for stage, seconds, when, step, fraction in events:
+                self.progress.heard(stage, seconds, when, step, fraction)
 
     def stop(self):
-        """Tells the worker to stop at the engine's next stage boundary."""
+        """Tells the worker to stop at the engine's next stage boundary or step."""
         if self.stopped_at is None:
             self.stopped_at = time.monotonic()
         self.cancel.set()

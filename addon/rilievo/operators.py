@@ -164,6 +164,19 @@ def export_path(settings, name, extensions):
     return path
 
 
+def print_request(context, settings):
+    """Make Printable's request from `settings`: the relief's, the print's in millimetres, the paths."""
+    request = source_request(context, context.active_object, settings)
+    scale = core.mm_per_unit(context.scene.unit_settings.scale_length)
+    print_params = core.engine_params(settings, props.TABLE, scope="print", mm_per_unit=scale)
+    if not print_params["base_mm"] > 0.0:
+        raise ValueError("a printable solid needs a base plate: set Base above 0")
+    export = export_path(settings, "export_path", (".3mf", ".stl"))
+    height_map = export_path(settings, "height_map_path", (".png",))
+    return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
+                        scale, export, height_map)
+
+
 @operator_settings(RELIEF_SETTINGS + PRINT_SETTINGS)
 class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
     """Make the active mesh's relief ready to print or mill: exact depth and size, fused with a base plate into one closed solid, as a new object, and its 16-bit height map as an image (and a 3MF or STL, and a PNG, where a path is set)"""
@@ -174,16 +187,14 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
 
     def prepare(self, context):
         settings = SettingsView(context.scene.rilievo, self)
-        request = source_request(context, context.active_object, settings)
-        scale = core.mm_per_unit(context.scene.unit_settings.scale_length)
-        print_params = core.engine_params(settings, props.TABLE, scope="print", mm_per_unit=scale)
-        if not print_params["base_mm"] > 0.0:
-            raise ValueError("a printable solid needs a base plate: set Base above 0")
-        export = export_path(settings, "export_path", (".3mf", ".stl"))
-        height_map = export_path(settings, "height_map_path", (".png",))
+        request = print_request(context, settings)
+        # Refused before it starts when it would need more memory than the machine has free, with
+        # the resolution that would do.
+        refusal = request.estimate().get("refusal")
+        if refusal:
+            raise ValueError(refusal)
         settings.record()
-        return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
-                            scale, export, height_map)
+        return request
 
     def apply(self, context, request, result):
         # The image first: writing it is what can still fail, before the scene holds anything.
@@ -207,7 +218,7 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
 
 
 class RILIEVO_OT_estimate(bpy.types.Operator):
-    """What a relief of the active mesh would need before it is made: its vertices, faces and parts, the memory and the time (the command line's --dry-run)"""
+    """What a relief of the active mesh would need before it is made: its vertices, faces and parts, the memory and the time, and those of its printable solid at the Make settings (the command line's --dry-run)"""
 
     bl_idname = "rilievo.estimate"
     bl_label = "Estimate"
@@ -222,6 +233,8 @@ class RILIEVO_OT_estimate(bpy.types.Operator):
         try:
             request = source_request(context, context.active_object, settings)
             dry_run = engine.estimate(request.vertices, request.triangles, **request.params)
+            if settings.base_mm > 0.0:
+                dry_run["printable"] = print_request(context, settings).estimate()
         except ENGINE_ERRORS as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -229,8 +242,11 @@ class RILIEVO_OT_estimate(bpy.types.Operator):
         settings.last_estimate = core.stored(dry_run)
         figures = dict(core.estimate_lines(dry_run))
         fits = "" if dry_run["estimate"]["fits"] else ": more than this machine has free"
-        self.report({"INFO"}, f"Rilievo: {figures['Vertices']} vertices, {figures['Memory']}, "
-                              f"{figures['Time']}{fits}")
+        solid = f"; solid {figures['Solid memory']}, {figures['Solid time']}" if "Solid memory" in figures else ""
+        refusal = dry_run.get("printable", {}).get("refusal")
+        self.report({"WARNING" if refusal else "INFO"},
+                    f"Rilievo: {figures['Vertices']} vertices, {figures['Memory']}, {figures['Time']}{fits}{solid}"
+                    + (f" — Make Printable would refuse: {refusal}" if refusal else ""))
         return {"FINISHED"}
 
 

@@ -10,10 +10,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
-#include <list>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <list>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -179,10 +182,12 @@ int main(int argc, char** argv) {
     }
     if (hinted >= 0) rilievo::check_memory(before_reading, params.solve.memory_limit_bytes);
 
+    const auto started = std::chrono::steady_clock::now();  // the closing line's total: the whole run
     const rilievo::Mesh mesh = named("reading '" + input + "'", hinted >= 0 ? before_reading.peak_bytes : 0.0, [&] { return rilievo::read_mesh(input); });
     if (dry_run) {
       const rilievo::InputSummary summary = rilievo::inspect_input(mesh, params);
-      const rilievo::RunEstimate estimate = rilievo::estimate_run(mesh.vertices.rows());
+      const rilievo::RunEstimate estimate =
+          printing ? rilievo::estimate_printable(mesh, params, print) : rilievo::estimate_run(mesh.vertices.rows());
       std::cout << nlohmann::json{{"input", rilievo::input_json(summary)},
                                   {"estimate", rilievo::estimate_json(estimate, limit)}}
                        .dump(2)
@@ -192,8 +197,28 @@ int main(int argc, char** argv) {
     std::optional<rilievo::HandleSets> handles;
     if (!handles_path.empty()) handles = rilievo::read_handles(handles_path, static_cast<int>(mesh.vertices.rows()));
 
-    const auto progress = [quiet](const rilievo::StageEvent& event) {
-      if (!quiet && event.seconds) std::fprintf(stderr, "rilievo: %-13s %8.3f s\n", event.stage.c_str(), *event.seconds);
+    // A stage's line when it ends; on the way through a long one, on a terminal, one line that
+    // moves (its step and share), elsewhere a line as each step begins.
+    const bool terminal = isatty(fileno(stderr));
+    std::string step_told;
+    bool line_open = false;
+    const auto progress = [&](const rilievo::StageEvent& event) {
+      if (quiet) return true;
+      if (event.fraction) {
+        if (terminal) {
+          std::fprintf(stderr, "\rrilievo: %-13s %3.0f %%  %-24s", event.stage.c_str(), 100.0 * *event.fraction,
+                       event.step.c_str());
+          line_open = true;
+        } else if (event.step != step_told) {
+          std::fprintf(stderr, "rilievo: %-13s          %s\n", event.stage.c_str(), event.step.c_str());
+        }
+        step_told = event.step;
+      } else if (event.seconds) {
+        if (line_open) std::fprintf(stderr, "\r\033[K");
+        line_open = false;
+        step_told.clear();
+        std::fprintf(stderr, "rilievo: %-13s %8.3f s\n", event.stage.c_str(), *event.seconds);
+      }
       return true;
     };
     rilievo::Relief relief;
@@ -237,7 +262,7 @@ int main(int argc, char** argv) {
                    printable->margin_mm, print.margin_mm);
     if (!quiet)
       std::fprintf(stderr, "rilievo: %-13s %8.3f s  (%d back handles, %d attaching, %d connection)\n", "total",
-                   relief.total_seconds, static_cast<int>(relief.handles.back.size()),
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), static_cast<int>(relief.handles.back.size()),
                    static_cast<int>(relief.handles.attaching.size()),
                    static_cast<int>(relief.handles.connection.size()));
     return 0;

@@ -1,6 +1,7 @@
 // make_relief, ReliefSolver and the report, for Python.
 #include "convert.hpp"
 
+#include <rilievo/printable.hpp>
 #include <rilievo/report.hpp>
 #include <rilievo/resources.hpp>
 
@@ -60,14 +61,16 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
       "estimate",
       [](VertexArray vertices, FaceArray faces, bool inspect, py::kwargs options) {
         const Mesh mesh = mesh_from(vertices, faces);
-        const ReliefParams params = run_parameters_from(options, false).relief;
+        // make_printable's keywords too: with base_mm, the solid's memory and time are in it.
+        const RunParameters run = run_parameters_from(options, true);
         InputSummary summary;
         RunEstimate estimate;
-        double limit = params.solve.memory_limit_bytes;
+        double limit = run.relief.solve.memory_limit_bytes;
         {
           py::gil_scoped_release unlocked;
-          if (inspect) summary = inspect_input(mesh, params);
-          estimate = estimate_run(mesh.vertices.rows());
+          if (inspect) summary = inspect_input(mesh, run.relief);
+          estimate = run.print.base_mm > 0.0 ? estimate_printable(mesh, run.relief, run.print)
+                                             : estimate_run(mesh.vertices.rows());
           if (!(limit > 0.0)) limit = available_memory_bytes();
         }
         nlohmann::json dry_run = {{"estimate", estimate_json(estimate, limit)}};
@@ -75,10 +78,12 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
         return py::module_::import("json").attr("loads")(dry_run.dump());
       },
       py::arg("vertices"), py::arg("faces"), py::kw_only(), py::arg("inspect") = true,
-      "What make_relief with these arguments would start from and need, without running it (the CLI's --dry-run): "
-      "a dict of input (counts, parts, welded vertices, depth extent, hygiene; left out with inspect=False, which "
-      "skips reading the mesh) and estimate (vertices, peak_bytes, seconds on a machine like the benchmark's, "
-      "memory_limit_bytes, fits). Raises ValueError for what a run would refuse.");
+      "What make_relief, or with make_printable's keywords make_printable, would start from and need, without "
+      "running it (the CLI's --dry-run): a dict of input (counts, parts, welded vertices, depth extent, hygiene; "
+      "left out with inspect=False, which skips reading the mesh) and estimate (vertices, peak_bytes, seconds on a "
+      "machine like the benchmark's, memory_limit_bytes, fits; with base_mm, solid: the solid's own peak_bytes and "
+      "seconds, and for kept undercuts resolution_mm, area_mm2, faces_voxelized and finest_resolution_mm, the finest "
+      "that fits). Raises ValueError for what a run would refuse.");
 
   module.def("parameters", &parameters_to_python,
              "The parameter table: a dict per parameter (name, kind, scope, label, symbol, group, unit, help, "

@@ -116,6 +116,7 @@ py::list parameters_to_python() {
 
 struct StageObserver::Callbacks {
   py::object progress, cancel;
+  bool hears_steps = false;  // progress takes step= and fraction= (a long stage on its way)
   std::optional<py::error_already_set> failure;
 
   // Held by the engine's copies of the callback, which may go on a thread without the GIL.
@@ -143,6 +144,15 @@ StageObserver::StageObserver(py::dict& options) {
   if (!cancel.is_none() && !py::hasattr(cancel, "is_set"))
     throw InputError("cancel must have is_set() (a threading.Event)");
   callbacks_ = std::make_shared<Callbacks>();
+  if (!progress.is_none()) {
+    // A callable written for progress(stage, seconds) alone is not told the steps.
+    try {
+      py::module_::import("inspect").attr("signature")(progress).attr("bind")("plate", py::none(), py::arg("step") = "",
+                                                                             py::arg("fraction") = 0.0);
+      callbacks_->hears_steps = true;
+    } catch (py::error_already_set&) {
+    }
+  }
   callbacks_->progress = std::move(progress);
   callbacks_->cancel = std::move(cancel);
 }
@@ -152,8 +162,12 @@ ProgressFn StageObserver::progress() const {
   return [callbacks = callbacks_](const StageEvent& event) {
     py::gil_scoped_acquire locked;
     try {
-      if (!callbacks->progress.is_none())
+      if (callbacks->progress.is_none()) {
+      } else if (!event.fraction) {
         callbacks->progress(event.stage, event.seconds ? py::cast(*event.seconds) : py::none());
+      } else if (callbacks->hears_steps) {
+        callbacks->progress(event.stage, py::none(), py::arg("step") = event.step, py::arg("fraction") = *event.fraction);
+      }
       return callbacks->cancel.is_none() || !callbacks->cancel.attr("is_set")().cast<bool>();
     } catch (py::error_already_set& error) {
       callbacks->failure.emplace(std::move(error));

@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <exception>
 #include <iterator>
+#include <optional>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -179,43 +180,114 @@ double squared_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, cons
                                                                    Kernel::Point_3(c.x(), c.y(), c.z()))));
 }
 
-// The vertices of `given` that `simplified` left out and lie farther than `tolerance` from it:
-// its faces binned by the cubes of a grid their boxes, grown by the tolerance, meet, so a vertex
-// is measured against the faces in its own cube alone.
-std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const Triangles& given,
-                              const Triangles& simplified, double tolerance, double cell) {
-  const int n = static_cast<int>(points.size());
-  std::vector<std::uint8_t> kept(static_cast<size_t>(n), 0), removed(static_cast<size_t>(n), 0);
-  for (const Eigen::Vector3i& f : simplified) kept[f[0]] = kept[f[1]] = kept[f[2]] = 1;
-  for (const Eigen::Vector3i& f : given)
-    for (const int v : f) removed[v] = !kept[v];
-  const auto cube = [cell](double x) { return static_cast<std::int64_t>(std::floor(x / cell)); };
-  const auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return static_cast<std::uint64_t>(((i & 0x1fffff) << 42) | ((j & 0x1fffff) << 21) | (k & 0x1fffff));
-  };
-  std::vector<std::pair<std::uint64_t, int>> binned;
-  for (int f = 0; f < static_cast<int>(simplified.size()); ++f) {
-    const Eigen::Vector3i& t = simplified[f];
-    const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - tolerance;
-    const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + tolerance;
-    for (std::int64_t i = cube(low.x()); i <= cube(high.x()); ++i)
-      for (std::int64_t j = cube(low.y()); j <= cube(high.y()); ++j)
-        for (std::int64_t k = cube(low.z()); k <= cube(high.z()); ++k) binned.emplace_back(key(i, j, k), f);
+// Faces binned by the cubes of a grid that their boxes, grown by `reach`, meet: every face within
+// `reach` of a point is in the point's own cube.
+class Bins {
+ public:
+  Bins(const std::vector<Eigen::Vector3d>& points, const Triangles& faces, double cell, double reach)
+      : points_(points), faces_(faces), cell_(cell) {
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+      const Eigen::Vector3i& t = faces[f];
+      const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - reach;
+      const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + reach;
+      for (std::int64_t i = cube(low.x()); i <= cube(high.x()); ++i)
+        for (std::int64_t j = cube(low.y()); j <= cube(high.y()); ++j)
+          for (std::int64_t k = cube(low.z()); k <= cube(high.z()); ++k) binned_.emplace_back(key(i, j, k), f);
+    }
+    std::sort(binned_.begin(), binned_.end());
   }
-  std::sort(binned.begin(), binned.end());
+
+  // A face within sqrt(`squared`) <= reach of `p`, or −1.
+  int near(const Eigen::Vector3d& p, double squared) const {
+    const std::uint64_t at = key(cube(p.x()), cube(p.y()), cube(p.z()));
+    for (auto it = std::lower_bound(binned_.begin(), binned_.end(), std::pair<std::uint64_t, int>{at, -1});
+         it != binned_.end() && it->first == at; ++it) {
+      const Eigen::Vector3i& t = faces_[it->second];
+      const Eigen::Vector3d &a = points_[t[0]], &b = points_[t[1]], &c = points_[t[2]];
+      // Farther from the face's plane is farther from the face: most faces of a bin go at that.
+      const Eigen::Vector3d normal = (b - a).cross(c - a);
+      const double along = normal.dot(p - a), area2 = normal.squaredNorm();
+      if (area2 > 0.0 && along * along > squared * area2) continue;
+      if (squared_distance(p, a, b, c) <= squared) return it->second;
+    }
+    return -1;
+  }
+
+ private:
+  std::int64_t cube(double x) const { return static_cast<std::int64_t>(std::floor(x / cell_)); }
+  static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+    return static_cast<std::uint64_t>(((i & 0x1fffff) << 42) | ((j & 0x1fffff) << 21) | (k & 0x1fffff));
+  }
+  const std::vector<Eigen::Vector3d>& points_;
+  const Triangles& faces_;
+  double cell_;
+  std::vector<std::pair<std::uint64_t, int>> binned_;
+};
+
+// Whether `stop` says so of the face's centre or of one of its edges' midpoints: where a face
+// that bridges what it replaced is farthest from it.
+template <typename Stop>
+bool any_sample(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3i& face, Stop&& stop) {
+  const Eigen::Vector3d &a = points[face[0]], &b = points[face[1]], &c = points[face[2]];
+  return stop((a + b + c) / 3.0) || stop(0.5 * (a + b)) || stop(0.5 * (b + c)) || stop(0.5 * (c + a));
+}
+
+// Where a simplification of `given` strays farther than `tolerance` from it, either way: the
+// vertices it left out that lie farther from it, with `sample_given` (faces larger than a voxel)
+// the vertices of the given faces whose centre or an edge's midpoint does, and the vertices of its
+// new faces (the last `made` of `simplified`) whose centre or an edge's midpoint lies farther from
+// `given`. The bins are `voxel` multiples: about the size of the faces binned.
+std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const Triangles& given,
+                              const Triangles& simplified, size_t made, double tolerance, double voxel,
+                              bool sample_given) {
+  const int n = static_cast<int>(points.size());
+  std::vector<std::uint8_t> kept(static_cast<size_t>(n), 0);
+  for (const Eigen::Vector3i& f : simplified) kept[f[0]] = kept[f[1]] = kept[f[2]] = 1;
   const double squared = tolerance * tolerance;
   std::vector<int> far;
-  for (int v = 0; v < n; ++v) {
-    if (!removed[v]) continue;
-    const Eigen::Vector3d& p = points[v];
-    const std::uint64_t at = key(cube(p.x()), cube(p.y()), cube(p.z()));
-    auto it = std::lower_bound(binned.begin(), binned.end(), std::pair<std::uint64_t, int>{at, -1});
-    bool near = false;
-    for (; it != binned.end() && it->first == at && !near; ++it) {
-      const Eigen::Vector3i& t = simplified[it->second];
-      near = squared_distance(p, points[t[0]], points[t[1]], points[t[2]]) <= squared;
+  // Each given vertex's face of the simplification within the tolerance: where it went.
+  std::vector<int> home(static_cast<size_t>(n), -1);
+  {
+    const Bins lean(points, simplified, 4.0 * voxel, tolerance);
+    const auto strays = [&](const Eigen::Vector3d& p) { return lean.near(p, squared) < 0; };
+    std::vector<std::uint8_t> seen(static_cast<size_t>(n), 0);
+    for (const Eigen::Vector3i& f : given) {
+      for (const int v : f)
+        if (!kept[v] && !seen[v]) {
+          seen[v] = 1;
+          home[v] = lean.near(points[v], squared);
+          if (home[v] < 0) far.push_back(v);
+        }
+      if (sample_given && any_sample(points, f, strays)) far.insert(far.end(), f.begin(), f.end());
     }
-    if (!near) far.push_back(v);
+  }
+  // A new face's samples against the given faces at the nearest of the vertices that went to it
+  // and of its corners first (where it came from), and only when none is near against all.
+  const FacesAt given_at(given, n);
+  std::vector<std::vector<int>> came(made);
+  const size_t first_made = simplified.size() - made;
+  for (int v = 0; v < n; ++v)
+    if (home[v] >= static_cast<int>(first_made)) came[static_cast<size_t>(home[v]) - first_made].push_back(v);
+  std::optional<Bins> all;
+  for (size_t f = first_made; f < simplified.size(); ++f) {
+    std::vector<int>& from = came[f - first_made];
+    from.insert(from.end(), simplified[f].begin(), simplified[f].end());
+    const auto near_where_it_came_from = [&](const Eigen::Vector3d& p) {
+      int nearest = from.front();
+      for (const int v : from)
+        if ((points[v] - p).squaredNorm() < (points[nearest] - p).squaredNorm()) nearest = v;
+      for (const int* g = given_at.begin(nearest); g != given_at.end(nearest); ++g) {
+        const Eigen::Vector3i& t = given[*g];
+        if (squared_distance(p, points[t[0]], points[t[1]], points[t[2]]) <= squared) return true;
+      }
+      return false;
+    };
+    const auto strays = [&](const Eigen::Vector3d& p) {
+      if (near_where_it_came_from(p)) return false;
+      if (!all) all.emplace(points, given, (sample_given ? 4.0 : 1.0) * voxel, tolerance);
+      return all->near(p, squared) < 0;
+    };
+    if (any_sample(points, simplified[f], strays)) far.insert(far.end(), simplified[f].begin(), simplified[f].end());
   }
   return far;
 }
@@ -231,6 +303,7 @@ struct Tile {
   // The square: (column, row) of squares `side` wide shifted by `shift`, as square_of numbers them.
   std::array<long long, 2> square{0, 0};
   double side = 1.0, shift = 0.0;
+  bool voxels = true;  // its faces are the voxels' (a voxel across at most), not a simplification's
   bool holds(const Eigen::Vector3d& p) const { return square_of(p, side, shift) == square; }
 };
 
@@ -247,7 +320,7 @@ struct TileResult {
 };
 
 TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile& tile, const std::vector<int>& freeze,
-                         double tolerance, std::vector<int>& local) {
+                         double tolerance, double voxel, std::vector<int>& local) {
   const Triangles& faces = tile.faces;
   // The tile's own numbering, so that meshoptimizer's per-vertex tables are the tile's size.
   std::vector<int> global;
@@ -309,8 +382,7 @@ TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile&
     for (const int f : topology_defects(out, n, given)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
     if (trouble.empty())
       for (const int f : crossing_faces(tile_points, out)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
-    // Bins of four voxels: about the size of the faces left.
-    if (trouble.empty()) trouble = far_vertices(tile_points, own, out, tolerance, 16.0 * tolerance);
+    if (trouble.empty()) trouble = far_vertices(tile_points, own, out, count / 3, tolerance, voxel, !tile.voxels);
     if (trouble.empty()) {
       for (Eigen::Vector3i& f : out)
         for (int& v : f) v = global[v];
@@ -421,7 +493,10 @@ LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& fac
       before = how_faces_meet(faces, n);
     }
     const double shift = pass * 0.5 * side;
-    const std::vector<Tile> given = tiles_of(points, faces, fixed, side, shift);
+    std::vector<Tile> given = tiles_of(points, faces, fixed, side, shift);
+    for (Tile& tile : given) tile.voxels = pass == 0;
+    // Each pass measured against what it was given: the two shares of the tolerance add up to it.
+    const double share = (pass == 0 ? 0.75 : 0.25) * tolerance;
     std::vector<TileResult> done(given.size());
     std::vector<std::vector<int>> freeze(given.size());
     std::vector<int> redone(given.size(), 0);
@@ -431,7 +506,7 @@ LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& fac
     // Each tile checks its own faces; where two tiles meet, the whole is checked, the tiles
     // involved redone with the crossing faces' vertices frozen, and after three tries restored
     // as they were given, which ends it: the given faces passed every check.
-    for (;;) {
+    for (bool first_round = true;; first_round = false) {
       // Thread 0 is the caller's: it alone tells `step`, whose Cancelled stops the others too.
       std::atomic<size_t> finished{0};
       std::atomic<bool> stop{false};
@@ -443,9 +518,11 @@ LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& fac
         try {  // nothing may leave a parallel loop: rethrown after it
           std::vector<int>& local = locals[static_cast<size_t>(thread_number())];
           if (local.empty()) local.assign(static_cast<size_t>(n), -1);
-          done[t] = simplify_tile(points, given[t], freeze[t], tolerance, local);
+          done[t] = simplify_tile(points, given[t], freeze[t], share, voxel, local);
           const size_t count = ++finished;
-          if (thread_number() == 0) step(name, static_cast<double>(count) / static_cast<double>(todo.size()));
+          // The first pass is most of the work; a pass's later rounds redo a few tiles.
+          const double through = first_round ? static_cast<double>(count) / static_cast<double>(todo.size()) : 1.0;
+          if (thread_number() == 0) step(name, pass == 0 ? 0.85 * through : 0.85 + 0.15 * through);
         } catch (...) {
           failed[static_cast<size_t>(i)] = std::current_exception();
           stop = true;

@@ -7,6 +7,7 @@
 // front envelope, the highest surface above each point of the plane, sampled and triangulated
 // within a bound (terrain.cpp), what a three-axis mill makes of it. The plate: solid_plate.cpp.
 #include "depth_fit.hpp"
+#include "frame.hpp"
 #include "png_image.hpp"
 #include "raster.hpp"
 #include "solid_plate.hpp"
@@ -17,6 +18,9 @@
 
 #include <rilievo/parameters.hpp>
 #include <rilievo/printable.hpp>
+#include <rilievo/resources.hpp>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <chrono>
@@ -46,8 +50,11 @@ nlohmann::json solid_report(const Printable& p, Undercuts undercuts) {
   nlohmann::json solid = {{"vertices", p.solid.vertices.rows()}, {"faces", p.solid.faces.rows()}};
   if (p.solid.faces.rows() == 0) return solid;
   solid["seconds"] = f.seconds;
+  nlohmann::json steps = nlohmann::json::object();
+  for (const StageTime& step : f.steps) steps[step.stage] = step.seconds;
+  solid["step_seconds"] = steps;
   if (undercuts == Undercuts::Keep)
-    solid.update({{"voxel_mm", f.voxel_mm}, {"voxels", f.voxels}, {"faces_voxelized", f.faces_voxelized},
+    solid.update({{"voxel_mm", f.voxel_mm}, {"area_mm2", f.area_mm2}, {"voxels", f.voxels}, {"faces_voxelized", f.faces_voxelized},
                   {"simplified_tiles", f.simplified_tiles}, {"tiles_restored", f.tiles_restored},
                   {"frozen_vertices", f.frozen_vertices},
                   {"holes_closed", f.holes_closed},
@@ -72,6 +79,16 @@ double sample_step(double width, double height, const PrintParams& params) {
 }
 
 }  // namespace
+
+double area_above_plane(const Mesh& relief_mm) {
+  double area = 0.0;
+  for (Eigen::Index f = 0; f < relief_mm.faces.rows(); ++f) {
+    const Eigen::Vector3d a = relief_mm.vertices.row(relief_mm.faces(f, 0)), b = relief_mm.vertices.row(relief_mm.faces(f, 1)),
+                          c = relief_mm.vertices.row(relief_mm.faces(f, 2));
+    if (a.z() > 0.0 || b.z() > 0.0 || c.z() > 0.0) area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  return area;
+}
 
 double plate_margin_mm(const Mesh& relief_mm, const PrintParams& params) {
   if (params.undercuts != Undercuts::Keep || params.base_mm <= 0.0) return params.margin_mm;
@@ -233,7 +250,8 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
                  const ProgressFn& progress) {
   validate_print_params(params);
   validate_mesh(relief_mm);
-  const StepFn step = stage_steps("plate", progress);
+  StepClock clock(stage_steps("plate", progress));
+  const StepFn step = clock.step();
   step("sampling the front", 0.0);
   const FrontSamples s = sample_front(relief_mm, params);
   if (height_map) {
@@ -258,6 +276,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   if (params.undercuts == Undercuts::Keep) {
     const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm, step_range(step, 0.0, 0.95));
     made.voxel_mm = kept.voxel_mm;
+    made.area_mm2 = area_above_plane(relief_mm);
     made.voxels = kept.active_voxels;
     made.faces_voxelized = kept.faces_voxelized;
     made.simplified_tiles = kept.lean.tiles;
@@ -281,13 +300,59 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   step("closing with the plate", 0.95);
   const Mesh solid = close_with_plate(top, params.base_mm);
   made.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  made.steps = clock.finish();
   if (figures) *figures = made;
   return solid;
+}
+
+namespace {
+
+// The solid's estimate from a relief in millimetres, as it will be made.
+SolidEstimate solid_estimate(const Mesh& relief_mm, const PrintParams& params) {
+  if (params.undercuts == Undercuts::Fill) {
+    const Eigen::Vector3d extent = relief_mm.vertices.colwise().maxCoeff() - relief_mm.vertices.colwise().minCoeff();
+    const double margin = plate_margin_mm(relief_mm, params), width = extent.x() + 2.0 * margin,
+                 height = extent.y() + 2.0 * margin, step = sample_step(width, height, params);
+    return estimate_filled_solid((width / step + 1.0) * (height / step + 1.0));
+  }
+  return estimate_kept_solid(area_above_plane(relief_mm), params.resolution_mm);
+}
+
+}  // namespace
+
+RunEstimate estimate_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params) {
+  validate_print_params(print_params);
+  const RunEstimate relief = estimate_run(mesh.vertices.rows());
+  if (!(print_params.base_mm > 0.0)) return relief;
+  // The relief before it is made: the model seen from the view at the size asked, its depth
+  // compressed as the relief's will be (its across-view extent is the model's; the attachment
+  // only bends it further), which is what the voxels will cover, give or take its hidden side.
+  const ReliefFrame frame = make_frame(mesh.vertices, relief_params.frame);
+  Vertices seen = (mesh.vertices.rowwise() - frame.center.transpose()) * frame.rotation.transpose();
+  const Eigen::Vector3d extent = seen.colwise().maxCoeff() - seen.colwise().minCoeff();
+  double mm_per_unit = 1.0;
+  if (print_params.width_mm || print_params.height_mm) {
+    mm_per_unit = std::numeric_limits<double>::infinity();
+    if (print_params.width_mm && extent.x() > 0.0) mm_per_unit = std::min(mm_per_unit, *print_params.width_mm / extent.x());
+    if (print_params.height_mm && extent.y() > 0.0) mm_per_unit = std::min(mm_per_unit, *print_params.height_mm / extent.y());
+    if (!std::isfinite(mm_per_unit)) return relief;  // no extent to scale: the run refuses it
+  }
+  const double depth = print_params.depth ? *print_params.depth / mm_per_unit : relief_params.locate.alpha * extent.z();
+  seen.col(2) *= extent.z() > 0.0 ? std::min(1.0, depth / extent.z()) : 1.0;
+  seen.col(2).array() -= seen.col(2).minCoeff();
+  const Mesh model_mm{seen * mm_per_unit, mesh.faces};
+  return with_solid(relief, solid_estimate(model_mm, print_params));
 }
 
 Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,
                          const std::optional<HandleSets>& handles, const ProgressFn& progress) {
   validate_print_params(print_params);
+  validate_mesh(mesh);
+  validate_params(relief_params);
+  // Refused before any work when the estimate outgrows the memory, and again before the solid
+  // from the relief as made.
+  check_memory(estimate_printable(mesh, relief_params, print_params), relief_params.solve.memory_limit_bytes);
+  const auto started = std::chrono::steady_clock::now();
   ReliefParams params = relief_params;
   params.output_frame = OutputFrame::Relief;
   ReliefSolver solver(mesh, params, handles, progress);
@@ -320,8 +385,12 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.height_mm = height * out.mm_per_unit;
   out.margin_mm = plate_margin_mm(out.relief, print_params);
   out.result = solver.relief();
+  if (print_params.base_mm > 0.0)
+    check_memory(with_solid(estimate_run(mesh.vertices.rows()), solid_estimate(out.relief, print_params)),
+                 relief_params.solve.memory_limit_bytes);
   run_stage("plate", progress, 0.0, out.result.seconds,
             [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures, progress); });
+  out.result.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return out;
 }
 

@@ -7,11 +7,32 @@ nlohmann::json handles_json(const HandleSets& handles) {
 }
 
 nlohmann::json estimate_json(const RunEstimate& estimate, double memory_limit_bytes) {
-  return {{"vertices", estimate.vertices},
-          {"peak_bytes", estimate.peak_bytes},
-          {"seconds", estimate.seconds},
-          {"memory_limit_bytes", memory_limit_bytes},
-          {"fits", estimate.peak_bytes <= memory_limit_bytes}};
+  nlohmann::json json = {{"vertices", estimate.vertices},
+                         {"peak_bytes", estimate.peak_bytes},
+                         {"seconds", estimate.seconds},
+                         {"memory_limit_bytes", memory_limit_bytes},
+                         {"fits", estimate.peak_bytes <= memory_limit_bytes}};
+  if (const std::optional<SolidEstimate>& solid = estimate.solid) {
+    nlohmann::json part = {{"undercuts", solid->kept ? "keep" : "fill"},
+                           {"peak_bytes", solid->peak_bytes},
+                           {"seconds", solid->seconds}};
+    if (solid->kept) {
+      part.update({{"resolution_mm", solid->resolution_mm}, {"area_mm2", solid->area_mm2}, {"faces_voxelized", solid->faces}});
+      // The finest resolution that fits beside the relief, when this one does not.
+      const double left = memory_limit_bytes - (estimate.peak_bytes - solid->peak_bytes);
+      part["finest_resolution_mm"] = finest_kept_resolution(solid->area_mm2, left);
+    } else {
+      part["samples"] = solid->samples;
+    }
+    json["solid"] = part;
+  }
+  // What the run would be refused with, in its own words.
+  try {
+    check_memory(estimate, memory_limit_bytes);
+  } catch (const InputError& refused) {
+    json["refusal"] = refused.what();
+  }
+  return json;
 }
 
 nlohmann::json input_json(const InputSummary& input) {

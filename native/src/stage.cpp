@@ -41,6 +41,36 @@ StepFn stage_steps(const std::string& stage, const ProgressFn& progress) {
   };
 }
 
+struct StepClock::Times {
+  StepFn step;
+  std::vector<StageTime> seconds;
+  std::string current;
+  std::chrono::steady_clock::time_point since;
+  void close(std::chrono::steady_clock::time_point now) {
+    if (!current.empty()) seconds.push_back({current, std::chrono::duration<double>(now - since).count()});
+  }
+};
+
+StepClock::StepClock(StepFn step) : times_(std::make_shared<Times>()) { times_->step = std::move(step); }
+
+StepFn StepClock::step() {
+  return [times = times_](const char* name, double fraction) {
+    if (times->current != name) {
+      const auto now = std::chrono::steady_clock::now();
+      times->close(now);
+      times->current = name;
+      times->since = now;
+    }
+    times->step(name, fraction);
+  };
+}
+
+std::vector<StageTime> StepClock::finish() {
+  times_->close(std::chrono::steady_clock::now());
+  times_->current.clear();
+  return times_->seconds;
+}
+
 StepFn step_range(const StepFn& step, double from, double to) {
   return [step, from, to](const char* name, double fraction) { step(name, from + (to - from) * fraction); };
 }

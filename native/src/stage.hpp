@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,20 @@ using StepFn = std::function<void(const char* step, double fraction)>;
 // otherwise at most ten times a second. Without `progress`, it does nothing.
 StepFn stage_steps(const std::string& stage, const ProgressFn& progress);
 
+// Times a stage's steps as they pass through it: each step's wall time, from when it was first
+// told to when the next was (the last's, to `finish`), for the report.
+class StepClock {
+ public:
+  explicit StepClock(StepFn step);
+  // Tells the clock's step, timing each new step name.
+  StepFn step();
+  std::vector<StageTime> finish();
+
+ private:
+  struct Times;
+  std::shared_ptr<Times> times_;
+};
+
 // A part of a stage as a StepFn of its own: its fractions 0 to 1 are the stage's `from` to `to`.
 StepFn step_range(const StepFn& step, double from, double to);
 
@@ -30,7 +45,7 @@ StepFn step_range(const StepFn& step, double from, double to);
 template <typename Work>
 void run_stage(const std::string& stage, const ProgressFn& progress, double needed_bytes,
                std::vector<StageTime>& seconds, Work&& work) {
-  if (progress && !progress({stage, std::nullopt})) throw Cancelled("before " + stage_activity(stage));
+  if (progress && !progress({stage, std::nullopt, std::nullopt, {}})) throw Cancelled("before " + stage_activity(stage));
   const auto begin = std::chrono::steady_clock::now();
   try {
     work();
@@ -39,7 +54,7 @@ void run_stage(const std::string& stage, const ProgressFn& progress, double need
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   seconds.push_back({stage, elapsed});
-  if (progress && !progress({stage, elapsed})) throw Cancelled("after " + stage_activity(stage));
+  if (progress && !progress({stage, elapsed, std::nullopt, {}})) throw Cancelled("after " + stage_activity(stage));
 }
 
 }  // namespace rilievo

@@ -424,10 +424,10 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const Step
   transform->postTranslate(openvdb::Vec3d(0.0, 0.0, 0.5 * h));
   std::vector<int> all(soup.faces.size());
   for (size_t f = 0; f < all.size(); ++f) all[f] = static_cast<int>(f);
-  const Grid::Ptr field = distance_field(soup, all, *transform, h, 0, 3.0f, step_range(step, 0.0, 0.15), "volume");
+  const Grid::Ptr field = distance_field(soup, all, *transform, h, 0, 3.0f, step_range(step, 0.0, 0.17), "volume");
 
   // Thin parts: faces with the outside on both sides a resolution away.
-  step("thin parts", 0.15);
+  step("thin parts", 0.17);
   std::vector<int> thin;
   {
     openvdb::tools::GridSampler<Grid, openvdb::tools::BoxSampler> sample(*field);
@@ -449,7 +449,7 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const Step
   Grid::Ptr shell;
   if (!thin.empty())
     shell = distance_field(soup, thin, *transform, h, openvdb::tools::UNSIGNED_DISTANCE_FIELD,
-                           static_cast<float>(thick / h + 2.0), step_range(step, 0.15, 0.2), "thin parts");
+                           static_cast<float>(thick / h + 2.0), step_range(step, 0.17, 0.18), "thin parts");
   soup = {};
 
   openvdb::MaskGrid cells(false);
@@ -460,15 +460,15 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const Step
 
   std::vector<Eigen::Vector3d> points;
   Triangles faces;
-  march(*field, shell.get(), cells, h, thick, points, faces, step_range(step, 0.2, 0.35));
-  step("opening the plane", 0.35);
+  march(*field, shell.get(), cells, h, thick, points, faces, step_range(step, 0.18, 0.33));
+  step("opening the plane", 0.33);
   open_at_plane(points, faces, 0.01 * h);
   drop_specks(points, faces, 0.5 * h);
   if (faces.empty()) throw InputError("nothing of the relief is above the plane: there is no solid to build");
   // Unpinched before the simplification, which needs a manifold (no vertex two fans share).
   unpinch(points, faces, 0.01 * h);
   out.faces_voxelized = static_cast<long long>(faces.size());
-  out.lean = simplify_within(points, faces, 0.25 * resolution_mm, h, step_range(step, 0.4, 1.0));
+  out.lean = simplify_within(points, faces, 0.25 * resolution_mm, h, step_range(step, 0.42, 1.0));
   out.surface = {vertices_from_rows(points), faces_from_rows(faces)};
   return out;
 }

@@ -2,6 +2,7 @@
 // Ready to make: a relief at an exact depth and a physical size, fused with a base plate into one
 // closed solid, and a 16-bit height map for CNC software.
 #include <rilievo/relief.hpp>
+#include <rilievo/resources.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -53,6 +54,10 @@ void validate_print_params(const PrintParams& params);
 // (about a millimetre at the default resolution and sampling).
 double plate_margin_mm(const Mesh& relief_mm, const PrintParams& params);
 
+// The area of the faces of a relief (millimetres, relief frame) that reach above the plane: the
+// surface a kept solid's voxels cover, which its time and memory follow.
+double area_above_plane(const Mesh& relief_mm);
+
 // Re-solves `solver` on its kept factorizations for the α whose relief rises exactly `depth`
 // input units above the plane: secant steps on α within its bracket, then the last < 0.05 % by
 // scaling the depths (the plane and every attaching point stay at 0). Returns the relief's
@@ -77,7 +82,9 @@ struct HeightMap {
 // How the solid was made, for the report.
 struct SolidFigures {
   double seconds = 0.0;
+  std::vector<StageTime> steps;  // the seconds of each of its steps (volume, meshing, simplifying, ...)
   double voxel_mm = 0.0;       // keep: the level set's voxel
+  double area_mm2 = 0.0;       // keep: the relief's surface above the plane, which the voxels cover
   long long voxels = 0;        // keep: its active voxels
   long long faces_voxelized = 0;  // keep: the faces meshed from them, before the simplification
   int simplified_tiles = 0;    // keep: tiles of the plane simplified (both passes)
@@ -104,8 +111,16 @@ struct Printable {
   std::optional<DepthFit> fit;
 };
 
+// What make_printable with these parameters would need: the relief's estimate and, with a base,
+// the solid's, the relief taken as the model seen from the view at its size with its depth
+// compressed to the relief's (--dry-run, rilievo.estimate). Throws InputError for bad input.
+RunEstimate estimate_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params);
+
 // The whole way from a mesh: relief (ReliefParams, relief frame), exact depth, size, plate,
-// solid and height map. Throws InputError for bad combinations.
+// solid and height map; its result's total_seconds the whole way's. Throws InputError for bad
+// combinations, and, before any work and again before the solid, when the estimate
+// (estimate_printable) needs more memory than relief_params.solve.memory_limit_bytes allows (0:
+// what the machine has free), naming for a kept solid the resolution that would fit.
 Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,
                          const std::optional<HandleSets>& handles = std::nullopt, const ProgressFn& progress = {});
 

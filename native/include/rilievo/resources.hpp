@@ -1,17 +1,42 @@
 #pragma once
 // What a run will need, known before it starts: a mesh too large for the machine is refused up
 // front with the estimate, not after minutes of work or by the kernel's OOM killer.
+#include <optional>
 #include <string>
 
 namespace rilievo {
 
+// What making a solid will need (the plate stage alone), known before it is made.
+struct SolidEstimate {
+  bool kept = true;            // the undercuts kept (a level set) or filled (a height field)
+  double resolution_mm = 0.0;  // kept: its voxel
+  double area_mm2 = 0.0;       // kept: the relief's surface above the plane, which the voxels cover
+  double samples = 0.0;        // filled: the front's samples
+  double faces = 0.0;          // kept: the faces its voxels make before they are simplified
+  double peak_bytes = 0.0;
+  double seconds = 0.0;        // on a machine like the benchmark's (2 cores)
+};
+
 struct RunEstimate {
   long long vertices = 0;
-  double peak_bytes = 0.0;  // the benchmark's peak memory per vertex, with headroom
-  double seconds = 0.0;     // on a machine like the benchmark's (2 cores)
+  double peak_bytes = 0.0;  // the benchmark's peak memory per vertex, with headroom; a solid's included
+  double seconds = 0.0;     // on a machine like the benchmark's (2 cores); a solid's included
+  std::optional<SolidEstimate> solid;  // when the run makes one
 };
 
 RunEstimate estimate_run(long long vertices);
+
+// Fitted from above to the measured runs of docs/printing.md: memory and time follow the faces
+// the voxels make, about 850 per square voxel of surface.
+SolidEstimate estimate_kept_solid(double area_mm2, double resolution_mm);
+SolidEstimate estimate_filled_solid(double samples);
+// `run` with `solid` added: its memory on top of the relief's (the relief's solver is still held
+// while the solid is made), its time after.
+RunEstimate with_solid(RunEstimate run, const SolidEstimate& solid);
+
+// The finest resolution, in hundredths of a millimetre, at which a kept solid of `area_mm2` needs
+// at most `bytes`; 0 when even 10 mm needs more.
+double finest_kept_resolution(double area_mm2, double bytes);
 
 // "1.23 GB": a size as the messages give it.
 std::string gigabytes(double bytes);
@@ -19,7 +44,8 @@ std::string gigabytes(double bytes);
 // MemAvailable from /proc/meminfo (physical memory where that is missing).
 double available_memory_bytes();
 
-// Throws InputError naming the estimate when it exceeds `limit_bytes` (0: what is available now).
+// Throws InputError naming the estimate when it exceeds `limit_bytes` (0: what is available now);
+// for a kept solid that does not fit, with the resolution that would.
 void check_memory(const RunEstimate& estimate, double limit_bytes = 0.0);
 
 // How many vertices a mesh file holds, from its header (binary STL whose size agrees with its
