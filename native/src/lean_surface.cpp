@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <exception>
 #include <iterator>
+#include <limits>
 #include <optional>
 #ifdef _OPENMP
 #include <omp.h>
@@ -180,48 +181,66 @@ double squared_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, cons
                                                                    Kernel::Point_3(c.x(), c.y(), c.z()))));
 }
 
-// Faces binned by the cubes of a grid that their boxes, grown by `reach`, meet: every face within
-// `reach` of a point is in the point's own cube.
+// Faces binned by the cubes of a grid that their boxes, grown by `reach`, meet (compressed rows
+// over the cubes of the faces' own box): every face within `reach` of a point is in the point's
+// own cube.
 class Bins {
  public:
   Bins(const std::vector<Eigen::Vector3d>& points, const Triangles& faces, double cell, double reach)
       : points_(points), faces_(faces), cell_(cell) {
-    for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
-      const Eigen::Vector3i& t = faces[f];
-      const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - reach;
-      const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + reach;
-      for (std::int64_t i = cube(low.x()); i <= cube(high.x()); ++i)
-        for (std::int64_t j = cube(low.y()); j <= cube(high.y()); ++j)
-          for (std::int64_t k = cube(low.z()); k <= cube(high.z()); ++k) binned_.emplace_back(key(i, j, k), f);
-    }
-    std::sort(binned_.begin(), binned_.end());
+    if (faces.empty()) return;
+    low_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d high = -low_;
+    for (const Eigen::Vector3i& t : faces)
+      for (const int v : t) low_ = low_.cwiseMin(points[v]), high = high.cwiseMax(points[v]);
+    low_.array() -= reach;
+    high.array() += reach;
+    for (int k = 0; k < 3; ++k) cubes_[k] = static_cast<int>(std::floor((high[k] - low_[k]) / cell)) + 1;
+    const auto each_cube = [&](const Eigen::Vector3i& t, auto&& visit) {
+      const Eigen::Vector3d a = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - reach;
+      const Eigen::Vector3d b = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + reach;
+      const Eigen::Vector3i from = cube_of(a), to = cube_of(b);
+      for (int i = from.x(); i <= to.x(); ++i)
+        for (int j = from.y(); j <= to.y(); ++j)
+          for (int k = from.z(); k <= to.z(); ++k) visit((static_cast<size_t>(k) * cubes_[1] + j) * cubes_[0] + i);
+    };
+    offsets_.assign(static_cast<size_t>(cubes_[0]) * cubes_[1] * cubes_[2] + 1, 0);
+    for (const Eigen::Vector3i& t : faces) each_cube(t, [&](size_t c) { ++offsets_[c + 1]; });
+    for (size_t c = 1; c < offsets_.size(); ++c) offsets_[c] += offsets_[c - 1];
+    binned_.resize(offsets_.back());
+    std::vector<int> at(offsets_.begin(), offsets_.end() - 1);
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f) each_cube(faces[f], [&](size_t c) { binned_[at[c]++] = f; });
   }
 
   // A face within sqrt(`squared`) <= reach of `p`, or −1.
   int near(const Eigen::Vector3d& p, double squared) const {
-    const std::uint64_t at = key(cube(p.x()), cube(p.y()), cube(p.z()));
-    for (auto it = std::lower_bound(binned_.begin(), binned_.end(), std::pair<std::uint64_t, int>{at, -1});
-         it != binned_.end() && it->first == at; ++it) {
-      const Eigen::Vector3i& t = faces_[it->second];
-      const Eigen::Vector3d &a = points_[t[0]], &b = points_[t[1]], &c = points_[t[2]];
+    if (offsets_.empty()) return -1;
+    const Eigen::Vector3i c = cube_of(p);
+    for (int k = 0; k < 3; ++k)
+      if (c[k] < 0 || c[k] >= cubes_[k]) return -1;
+    const size_t cube = (static_cast<size_t>(c.z()) * cubes_[1] + c.y()) * cubes_[0] + c.x();
+    for (int i = offsets_[cube]; i < offsets_[cube + 1]; ++i) {
+      const Eigen::Vector3i& t = faces_[binned_[i]];
+      const Eigen::Vector3d &a = points_[t[0]], &b = points_[t[1]], &c3 = points_[t[2]];
       // Farther from the face's plane is farther from the face: most faces of a bin go at that.
-      const Eigen::Vector3d normal = (b - a).cross(c - a);
+      const Eigen::Vector3d normal = (b - a).cross(c3 - a);
       const double along = normal.dot(p - a), area2 = normal.squaredNorm();
       if (area2 > 0.0 && along * along > squared * area2) continue;
-      if (squared_distance(p, a, b, c) <= squared) return it->second;
+      if (squared_distance(p, a, b, c3) <= squared) return binned_[i];
     }
     return -1;
   }
 
  private:
-  std::int64_t cube(double x) const { return static_cast<std::int64_t>(std::floor(x / cell_)); }
-  static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
-    return static_cast<std::uint64_t>(((i & 0x1fffff) << 42) | ((j & 0x1fffff) << 21) | (k & 0x1fffff));
+  Eigen::Vector3i cube_of(const Eigen::Vector3d& p) const {
+    return ((p - low_) / cell_).array().floor().cast<int>();
   }
   const std::vector<Eigen::Vector3d>& points_;
   const Triangles& faces_;
   double cell_;
-  std::vector<std::pair<std::uint64_t, int>> binned_;
+  Eigen::Vector3d low_ = Eigen::Vector3d::Zero();
+  int cubes_[3] = {0, 0, 0};
+  std::vector<int> offsets_, binned_;
 };
 
 // Whether `stop` says so of the face's centre or of one of its edges' midpoints: where a face
@@ -261,8 +280,8 @@ std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const 
       if (sample_given && any_sample(points, f, strays)) far.insert(far.end(), f.begin(), f.end());
     }
   }
-  // A new face's samples against the given faces at the nearest of the vertices that went to it
-  // and of its corners first (where it came from), and only when none is near against all.
+  // A new face's samples against the given faces at the four nearest of the vertices that went to
+  // it and of its corners first (where it came from), and only when none is near against all.
   const FacesAt given_at(given, n);
   std::vector<std::vector<int>> came(made);
   const size_t first_made = simplified.size() - made;
@@ -272,13 +291,18 @@ std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const 
   for (size_t f = first_made; f < simplified.size(); ++f) {
     std::vector<int>& from = came[f - first_made];
     from.insert(from.end(), simplified[f].begin(), simplified[f].end());
+    std::vector<std::pair<double, int>> by_distance;
     const auto near_where_it_came_from = [&](const Eigen::Vector3d& p) {
-      int nearest = from.front();
-      for (const int v : from)
-        if ((points[v] - p).squaredNorm() < (points[nearest] - p).squaredNorm()) nearest = v;
-      for (const int* g = given_at.begin(nearest); g != given_at.end(nearest); ++g) {
-        const Eigen::Vector3i& t = given[*g];
-        if (squared_distance(p, points[t[0]], points[t[1]], points[t[2]]) <= squared) return true;
+      by_distance.clear();
+      for (const int v : from) by_distance.emplace_back((points[v] - p).squaredNorm(), v);
+      const size_t nearest = std::min<size_t>(4, by_distance.size());
+      std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(nearest), by_distance.end());
+      for (size_t k = 0; k < nearest; ++k) {
+        const int v = by_distance[k].second;
+        for (const int* g = given_at.begin(v); g != given_at.end(v); ++g) {
+          const Eigen::Vector3i& t = given[*g];
+          if (squared_distance(p, points[t[0]], points[t[1]], points[t[2]]) <= squared) return true;
+        }
       }
       return false;
     };
