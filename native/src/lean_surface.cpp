@@ -386,7 +386,7 @@ TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile&
   // meshoptimizer bounds the area-weighted mean of the squared distances to the planes a vertex
   // replaces, not the largest: asked for half the tolerance, few of its vertices end up beyond it.
   const float target = static_cast<float>(0.5 * tolerance / meshopt_simplifyScale(positions.data(), n, 3 * sizeof(float)));
-  constexpr int most_rounds = 6;
+  constexpr int most_rounds = 8;
   for (result.rounds = 1; result.rounds <= most_rounds; ++result.rounds) {
     std::vector<unsigned int> input;
     Triangles out;
@@ -413,7 +413,16 @@ TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile&
       result.faces = std::move(out);
       return result;
     }
-    for (const int v : sorted_unique(std::move(trouble))) freeze_around(v);
+    // A new try moves collapses elsewhere too; from the third on, the faces two rings around each
+    // fault are frozen, so that it settles.
+    trouble = sorted_unique(std::move(trouble));
+    if (result.rounds >= 3) {
+      std::vector<int> ring;
+      for (const int v : trouble)
+        for (const int* f = at.begin(v); f != at.end(v); ++f) ring.insert(ring.end(), own[*f].begin(), own[*f].end());
+      trouble = sorted_unique(std::move(ring));
+    }
+    for (const int v : trouble) freeze_around(v);
   }
   result.rounds = most_rounds;
   result.restored = true;

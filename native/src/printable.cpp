@@ -250,6 +250,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
                  const ProgressFn& progress) {
   validate_print_params(params);
   validate_mesh(relief_mm);
+  const auto start = std::chrono::steady_clock::now();
   StepClock clock(stage_steps("plate", progress));
   const StepFn step = clock.step();
   step("sampling the front", 0.0);
@@ -269,7 +270,6 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   }
   if (params.base_mm <= 0.0) return {};
 
-  const auto start = std::chrono::steady_clock::now();
   SolidFigures made;
   const std::vector<std::uint8_t> cell = plate_cells(s, params);
   Mesh top;

@@ -319,3 +319,50 @@ TEST(Solids, CommandLineWrites3MFAndSTLThatPrusaSlicerSlices) {
 
 }  // namespace
 }  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+// A scan, a many-part model, thin-limbed figures, CAD-like assemblies from ../shared/meshes (not in
+// the repository: skipped, saying so, when absent): their kept solids printable at 120 mm.
+struct SharedSolid {
+  const char* file;
+  Eigen::Vector3d view;
+};
+
+class SharedSolids : public ::testing::TestWithParam<SharedSolid> {};
+
+TEST_P(SharedSolids, KeptAt120MmArePrintable) {
+  const std::filesystem::path input = std::filesystem::path(RILIEVO_SHARED_MESHES) / GetParam().file;
+  if (!std::filesystem::exists(input)) GTEST_SKIP() << "shared meshes absent: " << input << " not found, test skipped";
+  ReliefParams params;
+  params.frame.view = GetParam().view;
+  PrintParams print;
+  print.width_mm = 120.0;
+  print.depth = 12.0;
+  print.base_mm = 3.0;
+  print.resolution_mm = 0.4;
+  const Printable made = make_printable(read_mesh(input.string()), params, print);
+  testing::expect_printable_solid(made.solid);
+  const SolidFigures& f = made.solid_figures;
+  std::cout << GetParam().file << ": " << f.faces_voxelized << " voxel faces to " << made.solid.faces.rows() << ", "
+            << f.tiles_restored << " of " << f.simplified_tiles << " tiles left as they were\n";
+  // A tile no simplification of which passed its checks is left as it was: sound, if not lean.
+  EXPECT_LE(f.tiles_restored, f.simplified_tiles / 50);
+  EXPECT_LT(made.solid.faces.rows(), f.faces_voxelized / 4) << "the voxels' faces were hardly simplified";
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, SharedSolids,
+                         ::testing::Values(SharedSolid{"armadillo-oded.obj", {0, 0, -1}}, SharedSolid{"spider.obj", {0, -1, 0}},
+                                           SharedSolid{"truck.obj", {0, 0, -1}},
+                                           SharedSolid{"human-neutral-smplx.obj", {0, 0, -1}},
+                                           SharedSolid{"DamagedHelmet.obj", {0, 0, 1}}),
+                         [](const ::testing::TestParamInfo<SharedSolid>& info) {
+                           std::string name = info.param.file;
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace rilievo
