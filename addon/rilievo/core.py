@@ -195,11 +195,12 @@ class StageProgress:
         return self._share
 
     def text(self, now):
-        """"Solving — 42 %", "Building the solid: simplifying — 61 %": what the status bar and the
-        panel show."""
-        label = stage_label(self.stage) if self.stage else "Starting"
+        """"Solving — 42 %", or the running stage's step where it tells one ("Simplifying the seams
+        — 61 %", short enough for the sidebar): what the status bar and the panel show."""
         if self.step:
-            label = f"{label}: {self.step}"
+            label = self.step[:1].upper() + self.step[1:]
+        else:
+            label = stage_label(self.stage) if self.stage else "Starting"
         return f"{label} — {100.0 * self.share(now):.0f} %"
 
 

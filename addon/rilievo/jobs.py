@@ -26,6 +26,7 @@ class EngineJob:
         self.events = []  # (stage, seconds or None, monotonic time, step, fraction), as the engine told them
         self.cancel = threading.Event()
         self.stopped_at = None  # when stop() was called
+        self.ended = None  # when the worker ended
         self.scene_changed = False  # an undo or a file load while it ran: its result no longer applies
         self.handled = False  # the operator polling it is done with it: applied, reported or stopped
         self.progress = None  # a core.StageProgress the main thread feeds with the events (hear())
@@ -46,6 +47,7 @@ class EngineJob:
         except Exception as error:  # handed to the main thread, which reports it
             self.error = error
         finally:
+            self.ended = time.monotonic()
             self.done = True
             RUNNING.discard(self)
 

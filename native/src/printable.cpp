@@ -44,6 +44,12 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(message);
 }
 
+// A depth (input units) no more than the model's own along the view.
+void require_within_model(double depth, double own) {
+  require(depth <= own, "a depth of " + number(depth) + " is more than the model's own depth (" + number(own) +
+                            " along the view): a relief cannot be deeper than its model");
+}
+
 // The solid's figures, those of the way it was made; only its size where none was made (no base).
 nlohmann::json solid_report(const Printable& p, Undercuts undercuts) {
   const SolidFigures& f = p.solid_figures;
@@ -100,9 +106,7 @@ DepthFit fit_depth(ReliefSolver& solver, double depth) {
   require(std::isfinite(depth) && depth > 0.0, "the depth must be a positive number");
   if (solver.relief().params.output_frame != OutputFrame::Relief)
     throw std::logic_error("fit_depth needs a relief in the relief frame");
-  const double own = solver.relief().input.depth_extent;
-  require(depth <= own, "a depth of " + number(depth) + " is more than the model's own depth (" + number(own) +
-                            " along the view): a relief cannot be deeper than its model");
+  require_within_model(depth, solver.relief().input.depth_extent);
   const std::optional<double> beta = solver.relief().params.enhance.beta;
   const auto height = [](const Relief& r) { return r.vertices.col(2).maxCoeff(); };
 
@@ -337,6 +341,7 @@ RunEstimate estimate_printable(const Mesh& mesh, const ReliefParams& relief_para
     if (print_params.height_mm && extent.y() > 0.0) mm_per_unit = std::min(mm_per_unit, *print_params.height_mm / extent.y());
     if (!std::isfinite(mm_per_unit)) return relief;  // no extent to scale: the run refuses it
   }
+  if (print_params.depth) require_within_model(*print_params.depth / mm_per_unit, extent.z());
   const double depth = print_params.depth ? *print_params.depth / mm_per_unit : relief_params.locate.alpha * extent.z();
   seen.col(2) *= extent.z() > 0.0 ? std::min(1.0, depth / extent.z()) : 1.0;
   seen.col(2).array() -= seen.col(2).minCoeff();

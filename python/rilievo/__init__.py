@@ -12,8 +12,9 @@ again (``memory_bytes`` says what it holds); ``estimate`` says what a run would 
 starts; ``make_printable`` gives the relief at an exact depth and size in millimetres, fused with
 a base plate into one closed solid, and a 16-bit height map. Bad input raises ValueError (with
 the message the ``rilievo`` command prints), memory that runs out MemoryError and a failed stage
-RuntimeError, each naming the stage; ``progress=`` hears each stage and ``cancel=`` (a
-threading.Event) stops a run at the next one, raising ``Cancelled``. The ``rilievo`` command,
+RuntimeError, each naming the stage; ``progress=`` hears each stage (and, taking ``step=`` and
+``fraction=``, a long stage's steps) and ``cancel=`` (a threading.Event) stops a run at the next of
+those, raising ``Cancelled``. The ``rilievo`` command,
 installed with this package, is the same engine on files.
 """
 from importlib import metadata as _metadata

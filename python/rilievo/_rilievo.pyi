@@ -14,12 +14,14 @@ class CancelFlag(Protocol):
     def is_set(self) -> bool: ...
 
 
-# progress(stage, seconds): each stage as it starts (seconds None) and ends (its wall time).
-Progress = Callable[[str, Optional[float]], Any]
+# progress(stage, seconds): each stage as it starts (seconds None) and ends (its wall time); a
+# callable that also takes step= and fraction= hears a long stage's steps on the way
+# (progress(stage, None, step="meshing", fraction=0.3)).
+Progress = Callable[..., Any]
 
 
 class Cancelled(Exception):
-    """The run stopped at a stage boundary because `cancel` was set (or `progress` raised)."""
+    """The run stopped at a stage boundary or a step because `cancel` was set (or `progress` raised)."""
 
 
 class Handles(TypedDict):
@@ -132,12 +134,25 @@ class InputSummary(TypedDict):
     hygiene: dict[str, int]
 
 
-class RunEstimate(TypedDict):
-    vertices: int
+class SolidEstimate(TypedDict, total=False):
+    undercuts: Literal["keep", "fill"]
     peak_bytes: float
+    seconds: float
+    resolution_mm: float          # keep
+    area_mm2: float               # keep: the relief's surface above the plane
+    faces_voxelized: float        # keep
+    finest_resolution_mm: float   # keep: the finest that fits beside the relief; 0: none
+    samples: float                # fill
+
+
+class RunEstimate(TypedDict, total=False):
+    vertices: int
+    peak_bytes: float  # the whole run's, a solid's included
     seconds: float
     memory_limit_bytes: float
     fits: bool
+    solid: SolidEstimate  # with base_mm
+    refusal: str          # when it does not fit: what the run would raise
 
 
 class DryRun(TypedDict, total=False):
@@ -145,9 +160,10 @@ class DryRun(TypedDict, total=False):
     estimate: RunEstimate
 
 
-def estimate(vertices: ArrayLike, faces: ArrayLike, *, inspect: bool = True, **relief_parameters: Any) -> DryRun:
-    """What make_relief with these arguments would start from and need, without running it (the CLI's
-    --dry-run); inspect=False skips reading the mesh and gives the estimate alone."""
+def estimate(vertices: ArrayLike, faces: ArrayLike, *, inspect: bool = True, **parameters: Any) -> DryRun:
+    """What make_relief, or with make_printable's keywords make_printable, would start from and need,
+    without running it (the CLI's --dry-run); inspect=False skips reading the mesh and gives the
+    estimate alone."""
 
 
 class Parameter(TypedDict):

@@ -346,6 +346,33 @@ def _(args):
     assert not bpy.data.objects.get("Suzanne_relief"), "an estimate adds nothing"
 
 
+@check("a kept solid over the memory limit: the estimate says it, Make Printable refuses it before it starts with "
+       "the resolution that fits, nothing made")
+def _(args):
+    open_sample(args, "suzanne.blend", "Suzanne")
+    settings = bpy.context.scene.rilievo
+    mm = 0.001
+    settings.width_mm, settings.depth_mm, settings.base_mm, settings.resolution_mm = 60.0 * mm, 6.0 * mm, 2.0 * mm, 0.02 * mm
+    settings.undercuts = "KEEP"
+    settings.memory_limit_gb = 0.3
+    assert bpy.ops.rilievo.estimate() == {"FINISHED"}
+    dry_run = json.loads(settings.last_estimate)
+    printable = dry_run["printable"]
+    assert not printable["fits"] and printable["solid"]["undercuts"] == "keep", printable
+    finest = printable["solid"]["finest_resolution_mm"]
+    assert finest > 0.02 and f"at least {finest:g} mm" in printable["refusal"], printable
+    assert dict(addon("core").estimate_lines(dry_run))["Fits at"] == f"{finest:g} mm"
+    images = set(bpy.data.images.keys())
+    expect_refused(bpy.ops.rilievo.make_printable, f"choose a resolution of at least {finest:g} mm")
+    assert set(bpy.data.images.keys()) == images, "a refused Make Printable left an image behind"
+    settings.resolution_mm = finest * mm
+    settings.margin_mm = 2.0 * mm
+    assert json.loads(settings.last_estimate)  # what the panel shows stays until the next estimate
+    assert bpy.ops.rilievo.make_printable() == {"FINISHED"}, "the resolution the refusal named does not fit"
+    printed = json.loads(bpy.data.objects["Suzanne_printable"]["rilievo_print"])
+    assert abs(printed["resolution_mm"] - finest) < 1e-6 and printed["solid"]["step_seconds"]["simplifying"] > 0
+
+
 @check("find handles writes the groups on the model at its initial location")
 def _(args):
     open_sample(args, "suzanne.blend", "Suzanne")

@@ -1,7 +1,8 @@
 """Blender with a window (under Xvfb): the Rilievo tab open, a relief made from the panel's
 operator the way a click runs it (invoked, modal, in a worker thread), and screenshots: the panel
-with its sub-panels after the run (SCREENSHOT), and a run in progress showing its stage
-(SCREENSHOT with _progress before .png).
+with its sub-panels after the run (SCREENSHOT), a run in progress showing its stage (SCREENSHOT
+with _progress before .png), and Make Printable's solid on its way, its bar moving with the
+stage's steps (_plate before .png), until Esc ends it.
 
 xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate SAMPLE --python gui_test.py -- --zip ZIP --screenshot PNG
 """
@@ -19,6 +20,7 @@ args.add_argument("--zip", required=True)
 args.add_argument("--screenshot", required=True)
 args = args.parse_args(sys.argv[sys.argv.index("--") + 1:])
 PROGRESS_SCREENSHOT = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_progress.png"
+PLATE_SCREENSHOT = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_plate.png"
 state = {"started": None, "failures": [], "passes": 0}
 
 
@@ -300,9 +302,9 @@ def live_quality_measured():
 # nothing behind, says so, and prints no traceback (the ctest entry fails on one). Blender refuses
 # an undo while the run is modal (ed.undo's poll fails): Ctrl+Z then changes nothing, and the run
 # ends as it would have.
-EARLY_ENDS = ("escape", "delete", "reload", "undo")
+EARLY_ENDS = ("escape", "plate", "delete", "reload", "undo")  # the panel shows until a file is loaded
 EXPECTED_REPORT = {"escape": "cancelled, nothing changed", "delete": "was deleted while Rilievo worked",
-                   "reload": None, "undo": "attaching"}
+                   "reload": None, "undo": "attaching", "plate": "cancelled, nothing changed"}
 
 
 def run_ended_early(how):
@@ -314,6 +316,21 @@ def run_ended_early(how):
     @ends_the_test_on_error(f"ending a run early by {how}")
     def tick():
         nonlocal window, area, region  # a reloaded file brings its own
+        if step["name"] == "start" and how == "plate":
+            # Make Printable of Suzanne at 120 mm, its undercuts kept at 0.08 mm: a solid of
+            # millions of voxel faces, long enough to watch its steps go by.
+            step["objects"] = sorted(bpy.data.objects.keys())
+            bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
+            settings = bpy.context.scene.rilievo
+            settings.width_mm, settings.depth_mm, settings.base_mm = 0.12, 0.01, 0.003
+            settings.undercuts, settings.resolution_mm = "KEEP", 0.00008
+            with bpy.context.temp_override(window=window, area=area, region=region):
+                result = bpy.ops.rilievo.make_printable("INVOKE_DEFAULT")
+            if result != {"RUNNING_MODAL"}:
+                fail(f"plate: Make Printable did not start modal ({result})")
+                return next_test()
+            step.update(name="running", started=time.monotonic())
+            return 0.05
         if step["name"] == "start":
             step["objects"] = sorted(bpy.data.objects.keys())
             with bpy.context.temp_override(window=window, area=area, region=region):
@@ -358,6 +375,36 @@ def run_ended_early(how):
                 if job.done:
                     fail("escape: the run ended before Esc could be pressed")
                     return next_test()
+            if how == "plate" and not step.get("progress_checked"):
+                # Through the plate stage the bar moves with its steps: shares drawn while it ran
+                # that grow, a step named; a picture of it; then Esc.
+                now = time.monotonic()
+                if job.stage != "plate" and now - step["started"] < 60 and not job.done:
+                    return 0.05
+                step.setdefault("plate_since", now)
+                steps = ("Volume", "Thin parts", "Meshing", "Opening the plane", "Simplifying")
+                shown = [text for when, text in state.get("progress_drawn", []) if when > step["plate_since"]
+                         and text.startswith(steps)]
+                shares = sorted({int(text.split()[-2]) for text in shown})
+                if (len(shares) < 3 or not any(text.startswith("Simplifying") for text in shown)) and not job.done \
+                        and now - step["plate_since"] < 60:
+                    return 0.1
+                step["progress_checked"] = True
+                if len(shares) < 3:
+                    drawn = [text for when, text in state.get("progress_drawn", []) if when > step["started"]]
+                    fail(f"during the plate stage the panel showed {shown}: its share did not move (drawn since the "
+                         f"start: {drawn[-8:]}; the job's error {job.error!r}, its last events {job.events[-5:]})")
+                else:
+                    screenshot_checked(PLATE_SCREENSHOT, f"the plate stage's bar moves with its steps ({shares[0]} % to "
+                                       f"{shares[-1]} %, {shown[-1]!r}): {PLATE_SCREENSHOT}",
+                                       "no screenshot of the plate stage")
+                if job.done:
+                    fail("plate: the solid was made before Esc could be pressed")
+                    return next_test()
+                for value in ("PRESS", "RELEASE"):
+                    window.event_simulate(type="ESC", value=value)
+                step.update(job=job, ended_at=time.monotonic(), name="ending")
+                return 0.02
             step["job"] = job  # Esc at once, while the solve still runs
             step["ended_at"] = time.monotonic()
             if how == "escape":
@@ -408,7 +455,8 @@ def check_early_end(how, job, step):
     elif job.stopped_at is None:
         problems.append("the worker was not told to stop")
     else:
-        after = [(stage, seconds) for stage, seconds, when in job.events if when > job.stopped_at]
+        after = [(stage, seconds) for stage, seconds, when, _, fraction in job.events
+                 if when > job.stopped_at and fraction is None]
         # The stage running when it was told finishes; the next one is refused as it starts.
         if sum(seconds is None for _, seconds in after) > 1 or sum(seconds is not None for _, seconds in after) > 1:
             problems.append(f"the worker went on after it was told to stop: {after}")
@@ -423,9 +471,10 @@ def check_early_end(how, job, step):
     if problems:
         fail(f"a run ended early by {how}: " + "; ".join(problems))
     else:
-        stages = [stage for stage, seconds, _ in job.events if seconds is not None]
+        stages = [stage for stage, seconds, *_ in job.events if seconds is not None]
         outcome = "ran to its end, its relief added" if how == "undo" else "nothing added"
-        passed(f"a run ended early by {how}: {len(stages)} stages, {outcome}, reported {report!r}")
+        stopped = f", stopped {job.ended - job.stopped_at:.2f} s after it was told" if job.stopped_at and job.ended else ""
+        passed(f"a run ended early by {how}: {len(stages)} stages, {outcome}, reported {report!r}{stopped}")
 
 
 def ui_stage_label(stage):

@@ -88,6 +88,31 @@ def test_a_long_stage_creeps_but_never_claims_its_end():
     assert progress.text(1000.0).startswith("Solving")
 
 
+def test_a_stage_that_tells_its_steps_moves_by_them_and_says_them():
+    vertices, faces = bumps(20)
+    estimate = _rilievo.estimate(vertices, faces, inspect=False, width_mm=40.0, base_mm=2.0, resolution_mm=0.2)["estimate"]
+    weights = core.stage_weights(estimate)
+    relief_seconds = estimate["seconds"] - estimate["solid"]["seconds"]
+    assert weights["plate"] == pytest.approx(100.0 * estimate["solid"]["seconds"] / relief_seconds)
+    assert core.stage_weights(_rilievo.estimate(vertices, faces, inspect=False)["estimate"]) == {}
+    stages = core.expected_stages(printing=True)
+    progress = core.StageProgress(stages, expected_seconds=1e6, weights={"plate": 300.0})
+    for stage in stages[:-1]:
+        progress.heard(stage, None, 0.0)
+        progress.heard(stage, 0.1, 0.0)
+    progress.heard("plate", None, 0.0)
+    total = sum(progress._weight(stage) for stage in stages)
+    before = progress.share(0.0)
+    assert before == pytest.approx((total - 300.0) / total)
+    progress.heard("plate", None, 1.0, step="simplifying", fraction=0.5)
+    assert progress.share(1.0) == pytest.approx(before + 0.5 * 300.0 / total)
+    assert progress.text(1.0).startswith("Simplifying — ")
+    progress.heard("plate", None, 2.0, step="closing with the plate", fraction=0.95)
+    assert progress.share(2.0) == pytest.approx(before + 0.95 * 300.0 / total)
+    progress.heard("plate", 3.0, 3.0)
+    assert progress.text(3.0).startswith("Starting") and progress.share(3.0) == pytest.approx(0.99)
+
+
 def test_millimetres_are_scene_units_at_the_scene_scale():
     width = next(p for p in _rilievo.parameters() if p["name"] == "width_mm")
     epsilon = next(p for p in _rilievo.parameters() if p["name"] == "epsilon")
@@ -110,6 +135,17 @@ def test_the_estimate_lines_read_the_dry_run():
     assert lines["Vertices"] == f"{len(vertices):,}" and lines["Parts"] == "2"  # its top and its back are not joined
     assert lines["Memory"].endswith(("MB", "GB")) and lines["Time"].startswith("about ")
     assert set(dict(core.estimate_lines(_rilievo.estimate(vertices, faces, inspect=False)))) == {"Memory", "Time"}
+    # With Make Printable's estimate beside it, its solid's memory and time; over the limit, where it would fit.
+    dry_run = _rilievo.estimate(vertices, faces, inspect=False)
+    dry_run["printable"] = _rilievo.estimate(vertices, faces, inspect=False, width_mm=40.0, base_mm=2.0,
+                                             resolution_mm=0.05)["estimate"]
+    lines = dict(core.estimate_lines(dry_run))
+    assert lines["Solid memory"].endswith(("MB", "GB")) and lines["Solid time"].startswith("about ")
+    assert "Fits at" not in lines
+    solid = dry_run["printable"]["solid"]
+    dry_run["printable"] = _rilievo.estimate(vertices, faces, inspect=False, width_mm=40.0, base_mm=2.0, resolution_mm=0.05,
+                                             memory_limit_gb=(0.5 * solid["peak_bytes"] + dry_run["estimate"]["peak_bytes"]) / 1e9)["estimate"]
+    assert dict(core.estimate_lines(dry_run))["Fits at"] == f"{dry_run['printable']['solid']['finest_resolution_mm']:g} mm"
 
 
 if __name__ == "__main__":

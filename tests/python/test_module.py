@@ -207,6 +207,63 @@ def test_make_printable_keeps_the_undercuts_and_writes_3mf(tmp_path):
         _rilievo.make_printable(vertices, faces, base_thickness=1.0)
 
 
+def test_the_estimate_of_make_printable_has_the_solids_memory_and_what_it_would_be_refused_with():
+    vertices, faces = bumps(30)
+    keywords = dict(width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0, alpha=0.5, resolution_mm=0.3)
+    relief_only = _rilievo.estimate(vertices, faces, inspect=False)["estimate"]
+    estimate = _rilievo.estimate(vertices, faces, inspect=False, **keywords)["estimate"]
+    solid = estimate["solid"]
+    assert solid["undercuts"] == "keep" and solid["resolution_mm"] == 0.3 and solid["area_mm2"] > 0
+    assert estimate["peak_bytes"] == pytest.approx(relief_only["peak_bytes"] + solid["peak_bytes"])
+    assert estimate["seconds"] == pytest.approx(relief_only["seconds"] + solid["seconds"])
+    assert estimate["fits"] and "refusal" not in estimate
+    made = _rilievo.make_printable(vertices, faces, **keywords)
+    figures = made["report"]["print"]["solid"]
+    assert abs(solid["area_mm2"] - figures["area_mm2"]) < 0.25 * figures["area_mm2"]
+    assert set(figures["step_seconds"]) >= {"volume", "meshing", "simplifying"}
+    # Over the limit: the estimate says so and how; the run is refused with the same words, before it starts.
+    keywords["resolution_mm"] = 0.05
+    fine = _rilievo.estimate(vertices, faces, inspect=False, **keywords)["estimate"]
+    limit_gb = (relief_only["peak_bytes"] + 0.5 * fine["solid"]["peak_bytes"]) / 1e9
+    tight = _rilievo.estimate(vertices, faces, inspect=False, memory_limit_gb=limit_gb, **keywords)["estimate"]
+    assert not tight["fits"] and tight["solid"]["finest_resolution_mm"] > 0.05
+    assert f"choose a resolution of at least {tight['solid']['finest_resolution_mm']:g} mm" in tight["refusal"]
+    heard = []
+    with pytest.raises(ValueError) as refused:
+        _rilievo.make_printable(vertices, faces, memory_limit_gb=limit_gb, progress=lambda *told: heard.append(told),
+                                **keywords)
+    assert str(refused.value) == tight["refusal"] and heard == []
+
+
+def test_progress_hears_the_plate_stages_steps_when_it_takes_them_and_cancel_stops_one():
+    vertices, faces = bumps(30)
+    keywords = dict(width_mm=50.0, depth=4.0, base_mm=2.0, margin_mm=3.0, alpha=0.5, resolution_mm=0.3)
+    steps = []
+
+    def progress(stage, seconds, step=None, fraction=None):
+        if fraction is not None:
+            assert stage == "plate" and seconds is None
+            steps.append((step, fraction))
+
+    _rilievo.make_printable(vertices, faces, progress=progress, **keywords)
+    assert [step for step, _ in steps][0] == "sampling the front" and "meshing" in {step for step, _ in steps}
+    fractions = [fraction for _, fraction in steps]
+    assert fractions == sorted(fractions) and 0.0 <= fractions[0] and fractions[-1] <= 1.0
+    # A callable of two arguments is told the stages alone, as before.
+    told = []
+    _rilievo.make_printable(vertices, faces, progress=lambda stage, seconds: told.append(stage), **keywords)
+    assert "plate" in told
+    # Set while the solid is meshed, cancel stops it there.
+    cancel = threading.Event()
+
+    def stop_while_meshing(stage, seconds, step=None, fraction=None):
+        if step == "meshing":
+            cancel.set()
+
+    with pytest.raises(_rilievo.Cancelled, match="meshing"):
+        _rilievo.make_printable(vertices, faces, progress=stop_while_meshing, cancel=cancel, **keywords)
+
+
 def test_the_gil_is_released_while_the_engine_works():
     vertices, faces = bumps(120)
     ticks = 0
