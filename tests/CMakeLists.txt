@@ -147,3 +147,6 @@ endif()
 add_test(NAME Docs.ArchitectureAndLinks
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_architecture.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(Docs.ArchitectureAndLinks PROPERTIES TIMEOUT 60)
+# The core's layers include only below themselves, in native/src/README.md's order.
+add_test(NAME Docs.Layers COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_layers.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(Docs.Layers PROPERTIES TIMEOUT 60)

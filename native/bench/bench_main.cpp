@@ -2,12 +2,12 @@
 // against a bare CHOLMOD factor + solve of the same constrained system in the same process,
 // each the best of a few runs taken in turns.
 // Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
-#include "frame.hpp"
-#include "operators.hpp"
-#include "png_image.hpp"
-#include "attachment_system.hpp"
-#include "solver.hpp"
-#include "weld.hpp"
+#include "stages/frame.hpp"
+#include "mesh/operators.hpp"
+#include "mesh/png_image.hpp"
+#include "stages/attachment_system.hpp"
+#include "solve/solver.hpp"
+#include "mesh/weld.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/relief.hpp>

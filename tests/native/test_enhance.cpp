@@ -1,7 +1,7 @@
 // Stage 6: detail enhancement (enhance.hpp).
-#include "enhance.hpp"
-#include "operators.hpp"
-#include "topology.hpp"
+#include "stages/enhance.hpp"
+#include "mesh/operators.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/shapes.hpp>
 

@@ -7,7 +7,7 @@
 #include <rilievo/relief.hpp>
 #include <rilievo/shapes.hpp>
 
-#include "stage.hpp"
+#include "base/stage.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Stage 1a: the relief frame (frame.hpp).
-#include "frame.hpp"
+#include "stages/frame.hpp"
 
 #include <rilievo/shapes.hpp>
 

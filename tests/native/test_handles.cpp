@@ -1,9 +1,9 @@
 // Stages 2 and 3: back handles and attaching points (back_handles.hpp, attach.hpp).
-#include "attach.hpp"
-#include "back_handles.hpp"
-#include "locate.hpp"
-#include "operators.hpp"
-#include "topology.hpp"
+#include "stages/attach.hpp"
+#include "stages/back_handles.hpp"
+#include "stages/locate.hpp"
+#include "mesh/operators.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/shapes.hpp>
 

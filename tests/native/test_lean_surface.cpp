@@ -3,7 +3,7 @@
 // checked independently of the checks it makes itself: a manifold, consistently oriented surface
 // (CGAL), embedded (CGAL), its border and the small piece as they were, its points the given
 // ones, and within the tolerance of the given surface both ways (AABB trees).
-#include "lean_surface.hpp"
+#include "print/lean_surface.hpp"
 #include "solid_checks.hpp"
 
 #include <CGAL/AABB_traits.h>

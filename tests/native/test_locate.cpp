@@ -1,8 +1,8 @@
 // Stage 1b: visibility, reference point and compression (locate.hpp).
-#include "frame.hpp"
-#include "locate.hpp"
-#include "operators.hpp"
-#include "topology.hpp"
+#include "stages/frame.hpp"
+#include "stages/locate.hpp"
+#include "mesh/operators.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/shapes.hpp>
 

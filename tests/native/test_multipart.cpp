@@ -1,7 +1,7 @@
 // Models of separate parts (paper 3.3): touching parts stay touching, nothing the viewer sees is
 // cut, and without connection handles the parts come apart (Fig. 2(c)).
 #include "relief_checks.hpp"
-#include "weld.hpp"
+#include "mesh/weld.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/shapes.hpp>

@@ -1,6 +1,6 @@
 // Discrete operators (operators.hpp).
-#include "operators.hpp"
-#include "topology.hpp"
+#include "mesh/operators.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/shapes.hpp>
 

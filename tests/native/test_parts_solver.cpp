@@ -1,11 +1,11 @@
 // Stage 5 (parts, connection handles, fallback anchors) and stage 7's linear algebra
 // (parts.hpp, topology.hpp, solver.hpp, cholmod_factor.hpp).
-#include "cholmod_factor.hpp"
-#include "operators.hpp"
-#include "parts.hpp"
-#include "attachment_system.hpp"
-#include "solver.hpp"
-#include "topology.hpp"
+#include "solve/cholmod_factor.hpp"
+#include "mesh/operators.hpp"
+#include "stages/parts.hpp"
+#include "stages/attachment_system.hpp"
+#include "solve/solver.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/shapes.hpp>
 

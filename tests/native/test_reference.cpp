@@ -1,9 +1,9 @@
 // The plain reference backend as the oracle of every fast path: a kept factorization solved with
 // another fixed set (Schur updates by sparse forward solves on CHOLMOD's supernodes), the guard
 // rounds of a run, and each kind of re-solve, against the same solves each factored afresh.
-#include "attachment_system.hpp"
-#include "reference_solve.hpp"
-#include "solver.hpp"
+#include "stages/attachment_system.hpp"
+#include "solve/reference_solve.hpp"
+#include "solve/solver.hpp"
 
 #include <rilievo/relief.hpp>
 #include <rilievo/shapes.hpp>

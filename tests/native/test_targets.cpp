@@ -1,5 +1,5 @@
 // Stage 4: harmonic handle targets (targets.hpp).
-#include "targets.hpp"
+#include "stages/targets.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,0 +1,48 @@
+#include "stages/depth_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+namespace rilievo {
+
+DepthSearch search_compression(const std::function<double(double)>& height, double start, double start_height,
+                               double target, const DepthSearchParams& params) {
+  DepthSearch search{start, start_height, 0};
+  double c = start, f = start_height - target;
+  double low = 0.0, f_low = -target, high = params.max_compression;
+  std::optional<double> f_high;
+  int kept_side = 0;  // which end the last step replaced: −1 low, +1 high
+  double best_c = c, best_f = f;
+  while (search.solves < params.max_solves && std::abs(f) > params.tolerance * target) {
+    if (f < 0.0) {
+      if (c >= params.max_compression) break;  // the most it may give
+      low = c, f_low = f;
+      if (kept_side == -1 && f_high) *f_high *= 0.5;
+      kept_side = -1;
+    } else {
+      high = c, f_high = f;
+      if (kept_side == 1) f_low *= 0.5;
+      kept_side = 1;
+    }
+    const double h = f + target;
+    double next = f_high ? low - f_low * (high - low) / (*f_high - f_low)
+                         : std::min(params.max_compression, c * target / std::max(h, 1e-300));
+    if (!(next > low && (next < high || (!f_high && next == params.max_compression)))) next = 0.5 * (low + high);
+    c = next;
+    f = height(c) - target;
+    ++search.solves;
+    if (std::abs(f) < std::abs(best_f)) best_c = c, best_f = f;
+  }
+  // Where the active set makes the height jump, the last step may be farther than an earlier one.
+  if (best_c != c) {
+    f = height(best_c) - target;
+    ++search.solves;
+    c = best_c;
+  }
+  search.compression = c;
+  search.height = f + target;
+  return search;
+}
+
+}  // namespace rilievo

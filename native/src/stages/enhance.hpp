@@ -1,0 +1,70 @@
+#pragma once
+// Stage 6: detail enhancement [paper 3.4]. Vertex normals of the compressed mesh are smoothed
+// by Laplacian filtering (n°); where a normal faces the viewer, n° is rotated towards the
+// original n by β times their angle. Each triangle is then rotated about its centre onto the
+// normalized sum of its vertices' enhanced normals, and its corner depths become the target
+// depth differences (the target gradient g) of the solve.
+#include "mesh/operators.hpp"
+#include "stages/surface.hpp"
+#include "mesh/topology.hpp"
+
+#include <rilievo/mesh.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace rilievo {
+
+// Laplacian filtering of unit vertex normals: each pass blends a normal halfway towards the
+// mean of its neighbours'.
+Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, int iterations);
+
+// Angle between each normal and its smoothed version: the detail a surface carries.
+Eigen::VectorXd detail_angles(const Vertices& normals, const Adjacency& adjacency, int iterations);
+
+// Enhanced unit vertex normals n', from the normals and their smoothed_normals() n°. When
+// `limit` is not empty, vertex v's enhanced detail angle is at most max(its compressed detail
+// angle, limit[v]).
+Vertices enhanced_normals(const Vertices& normals, const Vertices& smoothed, double beta,
+                          const Eigen::VectorXd& limit = {});
+
+// Target corner depths of every face after rotating it onto its target normal: the normalized
+// sum of its corners' enhanced normals, as the paper has it. Even at β = 1 that is not the
+// face's own normal, so it smooths every face towards its neighbours.
+FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
+                                 const Vertices& enhanced, const std::vector<double>& face_sign);
+
+// The same with each face's target normal its own normal turned by what the enhancement did to
+// its corners (the mean of n'_v − n_v over them, `normals` being the unenhanced n): β = 1 keeps
+// every face exactly as it is, and β adds the enhancement's change only.
+FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& faces, const Vertices& normals,
+                                   const Vertices& enhanced, const std::vector<double>& face_sign);
+
+// The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
+// detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's
+// alone), so that a change of β at the compression last enhanced redoes only the rotation. (The
+// depth fit ends at a compression of its own, so a re-solve from α makes the normals again.)
+class Enhancer {
+ public:
+  // `surface` and `face_sign` (surface.hpp) must outlive it.
+  Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params);
+
+  // The target corner depths (the target gradient g) of the located surface `compressed`, made at
+  // compression `compression`, its detail enhanced by `beta`: each face turned from its own
+  // normal by what the enhancement did to its corners.
+  FaceCorners targets(const Vertices& compressed, double compression, double beta);
+  double bytes() const;  // what it keeps between solves
+
+ private:
+  const Surface& surface_;
+  const std::vector<double>& face_sign_;
+  EnhanceParams params_;
+  std::optional<Eigen::VectorXd> model_detail_;  // computed when first needed
+  struct Compressed {
+    double compression = 0.0;
+    Vertices normals, smoothed;  // n and n° at that compression
+  };
+  std::optional<Compressed> compressed_;
+};
+
+}  // namespace rilievo
