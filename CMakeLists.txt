@@ -28,6 +28,10 @@ set(RILIEVO_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,
 if(RILIEVO_SANITIZE)
   add_compile_options(-fsanitize=${RILIEVO_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${RILIEVO_SANITIZE})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Third-party headers' known reports, kept out of the build (the list says why each is there).
+    add_compile_options(-fsanitize-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/tests/native/ubsan_ignorelist.txt)
+  endif()
 endif()
 if(RILIEVO_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

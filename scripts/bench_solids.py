@@ -3,7 +3,8 @@
 one run at a time on the same machine, with its seconds (the plate stage's own, from the report,
 and the command's), peak memory (/usr/bin/time's %M), facets and 3MF size.
 
-    scripts/bench_solids.py [--before OLD_RILIEVO] [--timeout S] build/rilievo > table.md
+    scripts/bench_solids.py [--before OLD_RILIEVO] [--timeout S] [--only NAME ...] [--resolutions MM ...] \
+        build/rilievo > table.md
 
 The sample is generated (rilievo_shapes, beside the command); the other cases are meshes of
 ../shared/meshes, skipped, saying so, when it is absent. A run that passes --timeout is stopped and
@@ -63,6 +64,8 @@ def main():
     options.add_argument("cli", help="the rilievo command to measure")
     options.add_argument("--before", help="an earlier rilievo command, measured beside it")
     options.add_argument("--timeout", type=float, default=1800.0, help="seconds after which a run is stopped")
+    options.add_argument("--only", nargs="+", help="the cases to run: 'sample' or shared meshes' file names")
+    options.add_argument("--resolutions", nargs="+", type=float, default=RESOLUTIONS, help="resolutions in mm")
     args = options.parse_args()
     commands = ([("before", args.before)] if args.before else []) + [("after", args.cli)]
     folder = tempfile.mkdtemp(prefix="rilievo_bench_solids_")
@@ -72,11 +75,13 @@ def main():
     print("| model | resolution | made by | the plate stage | peak memory | facets | 3MF |")
     print("|---|---|---|---|---|---|---|")
     for label, name, view, depth, margin in CASES:
+        if args.only and (name or "sample") not in args.only:
+            continue
         mesh = sample if name is None else os.path.join(SHARED, name)
         if not os.path.exists(mesh):
             print(f"bench_solids: {mesh} not found, {label} skipped", file=sys.stderr)
             continue
-        for resolution in RESOLUTIONS:
+        for resolution in args.resolutions:
             for which, cli in commands:
                 result = run(cli, mesh, view, depth, margin, resolution, folder, args.timeout)
                 print(f"| {label} | {resolution} mm | {which} | " + " | ".join(cell(result)) + " |", flush=True)

@@ -18,7 +18,9 @@ export LSAN_OPTIONS=suppressions=$root/tests/native/lsan_suppressions.txt
 # libomp's idle threads spin after each parallel loop by default, on the cores the sanitized
 # work itself needs; passive threads sleep instead.
 export OMP_WAIT_POLICY=passive
-(cd "$build" && ctest --output-on-failure -j "$jobs" --timeout 900)
+# The tests on ../shared/meshes (Meshes/*, Shared*) are left to the Release suite: minutes at the
+# sanitizers' pace, through code the generated meshes here and the fuzzers already take.
+(cd "$build" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^(Meshes/|Shared)')
 
 # The verdict must not depend on the machine: no wall-clock budget, only a seed and a run count
 # (the same binary and corpus fuzz the same inputs everywhere), and memory limits that make a

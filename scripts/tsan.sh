@@ -29,8 +29,10 @@ setarch "$(uname -m)" -R true 2>/dev/null && no_aslr=(setarch "$(uname -m)" -R)
 # The tests whose code runs on more than one thread: the parallel stages against one thread and
 # two reliefs at once (Threads), the sparse forward solves side by side (StageCholmod), the kept
 # factorizations and Schur updates (StageSolver), the analysis beside the stages and the stage
-# callbacks (Progress, Pipeline re-solves).
+# callbacks (Progress, Pipeline re-solves), the kept solid's tiles simplified on every core and
+# stopped from one of them (LeanSurface).
 subset='Threads.*:StageCholmod.*:StageSolver.*:Progress.*:Pipeline.ResolveBetaReusesTheFactorization:Pipeline.AFewEditedHandlesUpdateAKeptFactorization'
+subset+=':LeanSurface.TheVoxelsSurfaceComesBackClosedEmbeddedLeanAndWithinTheTolerance:LeanSurface.ItStopsWhenItsStepSaysSo'
 echo "tsan: native tests $subset"
 "${no_aslr[@]}" "$build/tests/rilievo_tests" --gtest_filter="$subset" --gtest_brief=1
 

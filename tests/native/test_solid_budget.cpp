@@ -172,7 +172,9 @@ TEST(SolidBudget, TheCommandLineRefusesAnOverLimitSolidAndItsTotalIsTheWholeRun)
   ASSERT_EQ(testing::run_cli(print + " --resolution-mm 0.3 --dry-run >" + dry_made, folder / "log.txt").exit_code, 0);
   const double estimated_mb = nlohmann::json::parse(std::ifstream(dry_made))["estimate"]["peak_bytes"].get<double>() / 1e6;
   std::cout << "peak " << made.peak_mb << " MB, estimated " << estimated_mb << " MB\n";
+#ifndef RILIEVO_ADDRESS_SANITIZER  // its shadow memory and quarantine are not the run's; the main suite measures it
   EXPECT_LE(made.peak_mb, estimated_mb) << "the estimate is meant from above";
+#endif
 }
 
 }  // namespace
