@@ -3,8 +3,8 @@
 one run at a time on the same machine, with its seconds (the plate stage's own, from the report,
 and the command's), peak memory (/usr/bin/time's %M), facets and 3MF size.
 
-    scripts/bench_solids.py [--before OLD_RILIEVO] [--timeout S] [--only NAME ...] [--resolutions MM ...] \
-        build/rilievo > table.md
+    scripts/bench_solids.py build/rilievo [--before OLD_RILIEVO] [--timeout S] [--only NAME ...] \
+        [--resolutions MM ...] > table.md
 
 The sample is generated (rilievo_shapes, beside the command); the other cases are meshes of
 ../shared/meshes, skipped, saying so, when it is absent. A run that passes --timeout is stopped and
@@ -13,6 +13,7 @@ shown as such.
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -39,10 +40,17 @@ def run(cli, mesh, view, depth, margin, resolution, folder, timeout):
                "--view", *map(str, view), "--width-mm", "120", "--depth-mm", str(depth), "--base-mm", "3",
                "--margin-mm", str(margin), "--resolution-mm", str(resolution), "--solid", solid, "--report", report,
                "--quiet"]
-    try:
-        finished = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return {"timeout": timeout}
+    # In a session of its own, so a run stopped at the timeout is stopped whole (time and rilievo),
+    # not left busy on a core the next runs are measured on.
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          start_new_session=True) as process:
+        try:
+            _, stderr = process.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
+            return {"timeout": timeout}
+    finished = subprocess.CompletedProcess(command, process.returncode, "", stderr)
     if finished.returncode != 0:
         return {"error": finished.stderr.strip().splitlines()[-1]}
     wall, kilobytes = open(timing).read().split()[-2:]
