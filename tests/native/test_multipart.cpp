@@ -1,5 +1,6 @@
 // Models of separate parts (paper 3.3): touching parts stay touching, nothing the viewer sees is
 // cut, and without connection handles the parts come apart (Fig. 2(c)).
+#include "fixtures.hpp"
 #include "relief_checks.hpp"
 #include "mesh/weld.hpp"
 
@@ -176,12 +177,7 @@ TEST_P(SharedMultiPart, TouchingPartsStayTogetherAndNothingIsCut) {
 INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
                          ::testing::Values("footbones.ply", "human-neutral-smplx.obj", "spider.obj", "suzanne.obj",
                                            "teapot.obj", "beetle.obj", "truck.obj", "WusonOBJ.obj"),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           std::string name = info.param;
-                           for (char& c : name)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
-                         });
+                         [](const ::testing::TestParamInfo<std::string>& info) { return testing::test_name_of(info.param); });
 
 }  // namespace
 }  // namespace rilievo

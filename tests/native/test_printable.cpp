@@ -1,6 +1,7 @@
 // Ready to make: exact depth, size in millimetres, the plate solid (checked with CGAL) and the
 // 16-bit height map (read back with libpng).
 #include "cli_run.hpp"
+#include "fixtures.hpp"
 #include "relief_checks.hpp"
 #include "solid_checks.hpp"
 
@@ -52,11 +53,7 @@ Gray16 read_gray16(const std::string& path) {
   return image;
 }
 
-ReliefParams along_minus_z() {
-  ReliefParams params;
-  params.frame.view = {0, 0, -1};
-  return params;
-}
+using testing::along_minus_z;
 
 TEST(Printable, SkeletonAtExactDepthAndWidthOnARectangularPlate) {
   const Mesh mesh = shapes::skeleton(2);

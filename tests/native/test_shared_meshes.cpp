@@ -1,6 +1,7 @@
 // The real meshes of ../shared/meshes, through the command line, each seen from its front.
 // They are not part of the repository: when the folder is absent these tests skip and say so.
 #include "cli_run.hpp"
+#include "fixtures.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/relief.hpp>
@@ -85,12 +86,7 @@ TEST_P(SharedSinglePart, FrontReliefKeepsTheInvariants) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, SharedSinglePart, ::testing::ValuesIn(single_part),
-                         [](const ::testing::TestParamInfo<SharedMesh>& info) {
-                           std::string name = info.param.file;
-                           for (char& c : name)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
-                         });
+                         [](const ::testing::TestParamInfo<SharedMesh>& info) { return testing::test_name_of(info.param.file); });
 
 }  // namespace
 }  // namespace rilievo

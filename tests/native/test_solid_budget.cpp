@@ -3,6 +3,7 @@
 // limit refused before any work with a resolution that fits, and the plate stage telling its steps
 // on the way and stopping at one.
 #include "cli_run.hpp"
+#include "fixtures.hpp"
 
 #include <rilievo/mesh_io.hpp>
 #include <rilievo/printable.hpp>
@@ -19,11 +20,7 @@
 namespace rilievo {
 namespace {
 
-ReliefParams along_minus_z() {
-  ReliefParams params;
-  params.frame.view = {0, 0, -1};
-  return params;
-}
+using testing::along_minus_z;
 
 PrintParams kept(double resolution_mm) {
   PrintParams print;

@@ -2,6 +2,7 @@
 // parts thickened, lean, and as files (3MF read back by lib3mf, STL by admesh) that PrusaSlicer
 // slices.
 #include "cli_run.hpp"
+#include "fixtures.hpp"
 #include "solid_checks.hpp"
 
 #include <rilievo/mesh_io.hpp>
@@ -38,11 +39,7 @@ Triangles triangles_of(const Mesh& mesh) {
   return triangles;
 }
 
-ReliefParams along_minus_z() {
-  ReliefParams params;
-  params.frame.view = {0, 0, -1};
-  return params;
-}
+using testing::along_minus_z;
 
 PrintParams small_print(Undercuts undercuts) {
   PrintParams print;
@@ -357,12 +354,7 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedSolids,
                                            SharedSolid{"truck.obj", {0, 0, -1}},
                                            SharedSolid{"human-neutral-smplx.obj", {0, 0, -1}},
                                            SharedSolid{"DamagedHelmet.obj", {0, 0, 1}}),
-                         [](const ::testing::TestParamInfo<SharedSolid>& info) {
-                           std::string name = info.param.file;
-                           for (char& c : name)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
-                         });
+                         [](const ::testing::TestParamInfo<SharedSolid>& info) { return testing::test_name_of(info.param.file); });
 
 }  // namespace
 }  // namespace rilievo
