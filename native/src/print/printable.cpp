@@ -332,7 +332,7 @@ RunEstimate estimate_printable(const Mesh& mesh, const ReliefParams& relief_para
   // compressed as the relief's will be (its across-view extent is the model's; the attachment
   // only bends it further), which is what the voxels will cover, give or take its hidden side.
   const ReliefFrame frame = make_frame(mesh.vertices, relief_params.frame);
-  Vertices seen = (mesh.vertices.rowwise() - frame.center.transpose()) * frame.rotation.transpose();
+  Vertices seen = to_normalized(frame, mesh.vertices) / frame.scale;  // in the view's frame, input units
   const Eigen::Vector3d extent = seen.colwise().maxCoeff() - seen.colwise().minCoeff();
   double mm_per_unit = 1.0;
   if (print_params.width_mm || print_params.height_mm) {
