@@ -8,6 +8,7 @@ add_library(rilievo_core STATIC
   src/base/resources.cpp
   src/base/stage.cpp
   src/mesh/hygiene.cpp
+  src/mesh/intrinsic_laplacian.cpp
   src/mesh/mesh.cpp
   src/mesh/mesh_checks.cpp
   src/mesh/mesh_io.cpp
@@ -71,7 +72,7 @@ if(RILIEVO_BUILD_PYTHON)
   # One thin binding file per area; the module lands inside the add-on package (see addon/), or
   # in the wheel's `rilievo` package.
   pybind11_add_module(_rilievo python/module.cpp python/convert.cpp python/bind_relief.cpp python/bind_printable.cpp
-                      python/bind_io.cpp)
+                      python/bind_io.cpp python/bind_operators.cpp)
   target_link_libraries(_rilievo PRIVATE rilievo_core)
 endif()
 

@@ -10,6 +10,7 @@ namespace py = pybind11;
 void bind_relief(py::module_& module);
 void bind_printable(py::module_& module);
 void bind_io(py::module_& module);
+void bind_operators(py::module_& module);
 
 PYBIND11_MODULE(_rilievo, module) {
   module.doc() = "Rilievo's relief engine: turn a triangle mesh into a high relief.";
@@ -24,4 +25,5 @@ PYBIND11_MODULE(_rilievo, module) {
   bind_relief(module);
   bind_printable(module);
   bind_io(module);
+  bind_operators(module);
 }

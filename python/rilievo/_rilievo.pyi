@@ -72,6 +72,7 @@ def make_relief(
     keep_depth_order: bool = ...,
     smoothing: int = ...,
     solver: Literal["fast", "reference"] = ...,
+    laplacian: Literal["cotangent", "intrinsic"] = ...,
     memory_limit_gb: float = ...,
     progress: Optional[Progress] = ...,
     cancel: Optional[CancelFlag] = ...,
@@ -194,6 +195,11 @@ def parameters() -> list[Parameter]:
 
 def read_mesh(path: str) -> Tuple[NDArray[np.float64], NDArray[np.int32]]:
     """Read a triangle mesh (.obj, .ply, .off, .stl): (vertices (n, 3), faces (m, 3))."""
+
+
+def intrinsic_laplacian(vertices: ArrayLike, faces: ArrayLike, mollify_factor: float = 1e-5) -> dict[str, Any]:
+    """The intrinsic Delaunay Laplacian on the tufted cover: 'stiffness' (data, indices, indptr),
+    'mass' (n,), 'flips', 'mollified'."""
 
 
 def write_mesh(path: str, vertices: ArrayLike, faces: ArrayLike) -> None:

@@ -251,7 +251,7 @@ def main():
         if args.meshes and os.path.isdir(args.meshes):
             with open(args.views) as file:
                 views = json.load(file)
-            for kind in ("single_part", "multi_part"):
+            for kind in ("single_part", "multi_part", "hard_surface"):
                 for name, view in views[kind].items():
                     path = os.path.join(args.meshes, name)
                     if os.path.exists(path):

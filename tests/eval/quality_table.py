@@ -5,7 +5,8 @@ Drives the rilievo CLI (one process per run, reports read back as JSON) and writ
 table with the paper's Table 1 as reference rows, then checks what the method must show against
 compress (issue 16: mNA within 0.5 degrees or better, depth at least 0.9 of compress's,
 front_visible_kept at least 0.995, nothing cut, every piece seen from the back attached at four
-points at least) and the parts kept together. Standard library only.
+points at least, no spike) and the parts kept together. The method runs with the cotangent and
+with the intrinsic Laplacian; the checks are the default's (cotangent). Standard library only.
 
     tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out docs/quality.md
 
@@ -24,6 +25,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["paper", "compress", "laplacian", "attach-only"]
 NO_CONNECT = "paper --no-connect"  # multi-part meshes only: the breakage of the paper's Fig. 2(c)
+INTRINSIC = "paper --laplacian intrinsic"  # the intrinsic Delaunay Laplacian in place of the cotangent one
 ALPHAS = [0.7, 0.35]
 # The paper's Table 1 (its own model, which we do not have): mNA and normal-map PSNR.
 PAPER_ROWS = [
@@ -38,14 +40,15 @@ GENERATED = {"figure": ([0, 0, -1], "multi_part"), "skeleton": ([0, 0, -1], "mul
 
 
 def methods_for(kind):
-    return METHODS + ([NO_CONNECT] if kind != "single_part" else [])
+    return METHODS + [INTRINSIC] + ([NO_CONNECT] if kind != "single_part" else [])
 
 
 def run_one(cli, mesh, view, method, alpha, workdir):
     tag = f"{os.path.basename(mesh)}-{method}-{alpha}".replace("/", "_").replace(" ", "_")
     report = os.path.join(workdir, tag + ".json")
     output = os.path.join(workdir, tag + ".ply")
-    method_args = ["--method", "paper", "--no-connect"] if method == NO_CONNECT else ["--method", method]
+    method_args = (["--method", "paper", "--no-connect"] if method == NO_CONNECT
+                   else ["--method", "paper", "--laplacian", "intrinsic"] if method == INTRINSIC else ["--method", method])
     command = [cli, mesh, output, "--quiet", "--report", report, *method_args,
                "--alpha", str(alpha), "--t", "0.7", "--view", *map(str, view)]
     done = subprocess.run(command, capture_output=True, text=True)
@@ -71,8 +74,8 @@ def collect(cli, meshes, jobs, workdir):
 
 def table(meshes, results):
     lines = ["| mesh | vertices | parts | α | method | mNA (°) | PSNR (dB) | front visible kept | front cut "
-             "| depth ratio | attaching | pieces seen from the back / short | connection stretch (ε) | seconds |",
-             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| depth ratio | attaching | pieces seen from the back / short | connection stretch (ε) | spikes | seconds |",
+             "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, _, _, kind in meshes:
         for alpha in ALPHAS:
             for method in methods_for(kind):
@@ -83,16 +86,16 @@ def table(meshes, results):
                     f"| {q['mna_deg']:.2f} | {q['normal_psnr_db']:.2f} | {q['front_visible_kept']:.4f} "
                     f"| {q['front_cut']:.4f} | {q['depth_ratio']:.3f} | {len(r['handles']['attaching'])} "
                     f"| {r['parts'].get('pieces_seen_from_back', 0)} / {r['parts'].get('pieces_short', 0)} "
-                    f"| {q['connection_stretch']:.2f} | {r['seconds']['total']:.2f} |")
+                    f"| {q['connection_stretch']:.2f} | {q['spikes']} | {r['seconds']['total']:.2f} |")
     for label, alpha, mna, psnr in PAPER_ROWS:
-        lines.append(f"| {label} | 23k | | {alpha} | | {mna:.2f} | {psnr:.2f} | | | | | | | |")
+        lines.append(f"| {label} | 23k | | {alpha} | | {mna:.2f} | {psnr:.2f} | | | | | | | | |")
     return "\n".join(lines) + "\n"
 
 
 def checks(meshes, results):
     """What the method must show against compress (issue 16); returns (passed, failed, summary)."""
     passed, failed = [], []
-    tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "runs": 0}
+    tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "spikes": 0, "runs": 0}
 
     def check(ok, text):
         (passed if ok else failed).append(("ok    " if ok else "LOSES ") + text)
@@ -113,6 +116,7 @@ def checks(meshes, results):
             tally["kept"] += check(q["front_visible_kept"] >= 0.995,
                                    f"{name} α={a}: front_visible_kept {q['front_visible_kept']:.4f} (at least 0.995)")
             tally["cut"] += check(q["front_cut"] == 0, f"{name} α={a}: front_cut {q['front_cut']:.4f} (0)")
+            tally["spikes"] += check(q["spikes"] == 0, f"{name} α={a}: {q['spikes']} spikes (0)")
             tally["attached"] += check(
                 parts.get("pieces_short", 0) == 0,
                 f"{name} α={a}: {parts.get('pieces_seen_from_back', 0)} pieces seen from the back, "
@@ -126,7 +130,8 @@ def checks(meshes, results):
     summary = (f"Of {n} runs ({n // len(ALPHAS)} meshes × α = {', '.join(map(str, ALPHAS))}): mNA within 0.5° of "
                f"compress or better {tally['mna']} ({100 * tally['mna'] / n:.0f} %); depth at least 0.9 of "
                f"compress's {tally['depth']}; front_visible_kept ≥ 0.995 {tally['kept']}; front cut 0 "
-               f"{tally['cut']}; every piece seen from the back with ≥ 4 attaching points {tally['attached']}.")
+               f"{tally['cut']}; every piece seen from the back with ≥ 4 attaching points {tally['attached']}; "
+               f"no spike {tally['spikes']}.")
     return passed, failed, summary
 
 
@@ -172,7 +177,7 @@ def main():
         if args.no_shared:
             pass  # the generated samples alone
         elif os.path.isdir(args.meshes):
-            for kind in ("single_part", "multi_part"):
+            for kind in ("single_part", "multi_part", "hard_surface"):
                 for file_name, view in views[kind].items():
                     if args.only and file_name not in args.only:
                         continue

@@ -179,5 +179,38 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
                                            "teapot.obj", "beetle.obj", "truck.obj", "WusonOBJ.obj"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return testing::test_name_of(info.param); });
 
+// The hard-surface glTF samples (views in tests/data/shared_views.json): CAD and game assets of
+// many touching parts, seams split, non-manifold edges, needles. What holds on them today; the
+// many-part goals (touching parts within the joining distance, 0.995 of what the viewer saw kept)
+// they do not all meet yet: ToyCar's parts end 24 ε apart at α = 0.7, AntiqueCamera keeps 0.961.
+class SharedHardSurface : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
+  const std::filesystem::path path = std::filesystem::path(RILIEVO_SHARED_MESHES) / GetParam();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path << " not found, test skipped";
+  const nlohmann::json views = nlohmann::json::parse(std::ifstream(RILIEVO_SHARED_VIEWS));
+  const auto view = views["hard_surface"][GetParam()].get<std::vector<double>>();
+  const Mesh mesh = read_mesh(path.string());
+  for (const double alpha : {0.7, 0.35}) {
+    SCOPED_TRACE(alpha);
+    ReliefParams params = at_alpha(alpha);
+    params.frame.view = {view[0], view[1], view[2]};
+    const Relief relief = make_relief(mesh, params);
+    ASSERT_TRUE(relief.vertices.allFinite());
+    EXPECT_EQ(relief.vertices.rows(), mesh.vertices.rows());
+    EXPECT_GT(relief.input.parts, 1);
+    const double diagonal = testing::bounding_diagonal(relief.vertices);
+    for (const int v : relief.handles.attaching) EXPECT_LE(std::abs(relief.vertices(v, 2)), 1e-6 * diagonal);
+    EXPECT_LE(relief.quality.front_cut, 1e-3);
+    EXPECT_GE(relief.quality.front_visible_kept, 0.95);
+    EXPECT_LE(relief.quality.spikes, 2);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, SharedHardSurface,
+                         ::testing::Values("AntiqueCamera.obj", "BoomBox.obj", "DamagedHelmet.obj", "FlightHelmet.obj",
+                                           "GlamVelvetSofa.obj", "Lantern.obj", "ToyCar.obj"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return testing::test_name_of(info.param); });
+
 }  // namespace
 }  // namespace rilievo

@@ -1,6 +1,7 @@
 // Discrete operators (operators.hpp).
 #include "mesh/operators.hpp"
 #include "mesh/topology.hpp"
+#include "relief_checks.hpp"
 
 #include <rilievo/shapes.hpp>
 
@@ -48,16 +49,6 @@ Mesh flipped(Mesh mesh) {
 std::vector<double> signs_of(const Mesh& mesh) {
   const PartLabels parts = label_parts(static_cast<int>(mesh.vertices.rows()), mesh.faces);
   return outward_face_signs(mesh.vertices, mesh.faces, parts.part, parts.count);
-}
-
-double total_area(const Mesh& mesh) {
-  double area = 0.0;
-  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
-    const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), b = mesh.vertices.row(mesh.faces(f, 1)),
-                          c = mesh.vertices.row(mesh.faces(f, 2));
-    area += 0.5 * (b - a).cross(c - a).norm();
-  }
-  return area;
 }
 
 TEST(StageOperators, StiffnessIsSymmetricWithZeroRowSums) {
@@ -120,7 +111,7 @@ TEST(StageOperators, LumpedMassSumsToArea) {
   EXPECT_NEAR(lumped_mass(plane.vertices, plane.faces).sum(), 4.0 * tilt, 1e-12);
 
   const Mesh blob = shapes::blob(2);
-  EXPECT_NEAR(lumped_mass(blob.vertices, blob.faces).sum(), total_area(blob), 1e-12);
+  EXPECT_NEAR(lumped_mass(blob.vertices, blob.faces).sum(), testing::total_area(blob), 1e-12);
 
   const Mesh sphere = shapes::icosphere(5);
   const Eigen::VectorXd mass = lumped_mass(sphere.vertices, sphere.faces);

@@ -80,6 +80,20 @@ TEST(Reference, RunsWithGuardRoundsAgreeWithTheReferenceBackend) {
   EXPECT_LT(gap(fast, reference), 1e-8);
 }
 
+TEST(Reference, TheIntrinsicLaplacianAgreesWithTheReferenceBackendToo) {
+  // The intrinsic system's pattern holds edges no face has: the fast path's analysis, made from
+  // the adjacency before any value, must span them.
+  const Mesh mesh = shapes::skeleton(2);
+  ReliefParams fast_params = on(SolveBackend::Fast), reference_params = on(SolveBackend::Reference);
+  fast_params.solve.laplacian = reference_params.solve.laplacian = LaplacianKind::Intrinsic;
+  ReliefSolver fast(mesh, fast_params);
+  ReliefSolver reference(mesh, reference_params);
+  EXPECT_LT(gap(fast.relief(), reference.relief()), 1e-8);
+  EXPECT_LT(gap(fast.resolve_alpha(0.25, std::nullopt), reference.resolve_alpha(0.25, std::nullopt)), 1e-8);
+  const Relief cotangent = make_relief(mesh, on(SolveBackend::Fast));
+  EXPECT_GT(gap(fast.relief(), cotangent), 1e-6) << "the option changed nothing: the skeleton has flips to make";
+}
+
 TEST(Reference, EveryKindOfReSolveAgreesWithTheReferenceBackend) {
   const Mesh mesh = shapes::skeleton(2);
   ReliefSolver fast(mesh, on(SolveBackend::Fast));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The wheel's tests (test_wheel.py, tests/python) in a fresh venv of the wheel's Python with only the wheel, its
-# NumPy and pytest installed; with `batch`, rilievo-batch's tests (test_batch.py) with the wheel's batch extra.
+# NumPy, pytest and the Laplacian oracle (robust-laplacian, SciPy) installed; with `batch`, rilievo-batch's tests (test_batch.py) with the wheel's batch extra.
 #   run_wheel_tests.sh PYTHON DIST_DIR TAG VENV [batch]   e.g. /usr/bin/python3 build/dist cp311 build/wheel-test-cp311
 set -euo pipefail
 python=$1 dist=$2 tag=$3 venv=$4 extra=${5:-}
@@ -10,7 +10,7 @@ wheel=$(ls "$dist"/rilievo-*-"$tag"-"$tag"-manylinux*.whl 2>/dev/null | head -1 
 rm -rf "$venv"
 "$python" -m venv "$venv"
 venv=$(cd "$venv" && pwd)
-"$venv/bin/pip" install --quiet --disable-pip-version-check "$wheel${extra:+[$extra]}" pytest 2>&1 | sed '/^WARNING: Location .* is ignored/d'
+"$venv/bin/pip" install --quiet --disable-pip-version-check "$wheel${extra:+[$extra]}" pytest robust-laplacian scipy 2>&1 | sed '/^WARNING: Location .* is ignored/d'
 "$venv/bin/python" -c "import rilievo" || { echo "run_wheel_tests: $wheel did not install" >&2; exit 1; }
 echo "run_wheel_tests: $(basename "$wheel") in $venv ($("$venv/bin/python" --version))"
 unset RILIEVO_MODULE_DIR  # the installed module, never a build tree's

@@ -68,6 +68,11 @@ enum class Method { Paper, Compress, Laplacian, AttachOnly };
 // path the fast one is tested against, and a way to switch it off).
 enum class SolveBackend { Fast, Reference };
 
+// The Laplacian the bi-Laplacian is made of: the cotangent one on the mesh's own triangles, or the
+// intrinsic Delaunay one on the same vertices (laplacian.hpp), whose weights needles and fans
+// cannot turn negative. The first-order term stays on the mesh's own faces either way.
+enum class LaplacianKind { Cotangent, Intrinsic };
+
 // Stage 7: attachment solve [3.4].
 struct SolveParams {
   int max_guard_rounds = 8;  // active-set rounds that pin front-visible vertices cut by the plane (or hidden)
@@ -86,6 +91,7 @@ struct SolveParams {
   // 0 is the memory available when the run starts.
   double memory_limit_bytes = 0.0;
   SolveBackend backend = SolveBackend::Fast;
+  LaplacianKind laplacian = LaplacianKind::Cotangent;
 };
 
 enum class OutputFrame { Relief, Input };

@@ -221,6 +221,14 @@ std::vector<Parameter> make_table() {
     add(chosen<SolveBackend>(advanced(solver), [](auto& run) -> auto& { return run.relief.solve.backend; }));
   }
   {
+    Parameter laplacian = described("laplacian", Kind::Choice, "laplacian", "Laplacian", "", "solve", "",
+                                    "cotangent: on the mesh's own triangles; intrinsic: the intrinsic Delaunay "
+                                    "Laplacian of the same vertices, for CAD exports whose needle triangles bend "
+                                    "the cotangent one");
+    laplacian.choices = {"cotangent", "intrinsic"};
+    add(chosen<LaplacianKind>(advanced(laplacian), [](auto& run) -> auto& { return run.relief.solve.laplacian; }));
+  }
+  {
     Parameter memory = ranged(described("memory_limit_gb", Kind::Number, "the memory limit", "Memory limit", "",
                                         "solve", "GB",
                                         "refuse, before any work, a run estimated to need more; 0 = the memory "

@@ -1,6 +1,9 @@
 #include "measure/quality.hpp"
 
 #include "mesh/raster.hpp"
+#include "mesh/topology.hpp"
+
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -83,7 +86,36 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
 
   const double extent = hi.z() - lo.z();
   quality.depth_ratio = extent > 0.0 ? in.relief.col(2).maxCoeff() / extent : 0.0;
+  quality.spikes = count_spikes(in.relief, in.reference, in.faces);
   return quality;
+}
+
+int count_spikes(const Vertices& positions, const Vertices& reference, const Faces& faces, double reach) {
+  const Adjacency adjacency = vertex_adjacency(static_cast<int>(positions.rows()), faces);
+  int spikes = 0;
+#pragma omp parallel for schedule(static) reduction(+ : spikes)
+  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
+    const int degree = adjacency.degree(static_cast<int>(v));
+    if (degree < 3) continue;
+    double edges = 0.0;
+    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
+      edges += (reference.row(*w) - reference.row(v)).norm();
+    const double limit = reach * edges / degree;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
+      centre += positions.row(*w).transpose();
+    centre /= degree;
+    Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w) {
+      const Eigen::Vector3d d = positions.row(*w).transpose() - centre;
+      spread += d * d.transpose();
+    }
+    // The plane's normal: the direction the neighbours spread least along.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(spread);
+    const Eigen::Vector3d normal = axes.eigenvectors().col(0);
+    if (std::abs(normal.dot(positions.row(v).transpose() - centre)) > limit) ++spikes;
+  }
+  return spikes;
 }
 
 double cusp_share(const SparseMatrix& stiffness, const Eigen::VectorXd& divergence, const Eigen::VectorXd& depth,

@@ -110,7 +110,8 @@ nlohmann::json report_json(const Relief& relief) {
         {"front_cut", relief.quality.front_cut},
         {"depth_ratio", relief.quality.depth_ratio},
         {"cusp_share", relief.quality.cusp_share},
-        {"connection_stretch", relief.quality.connection_stretch}}},
+        {"connection_stretch", relief.quality.connection_stretch},
+        {"spikes", relief.quality.spikes}}},
       {"seconds", seconds},
   };
 }

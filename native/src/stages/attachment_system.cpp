@@ -52,15 +52,22 @@ AttachmentSystem attachment_system(const Surface& surface, Method method, const 
   AttachmentSystem system;
   system.first_order = method == Method::Laplacian;
   system.gradient_weight = params.gradient_weight;
-  system.stiffness = cotangent_stiffness(surface.normalized, surface.faces(), surface.adjacency);
-  system.mass = lumped_mass(surface.normalized, surface.faces());
+  const Adjacency& adjacency = surface.system_adjacency();
+  if (surface.intrinsic) {
+    system.stiffness = surface.intrinsic->stiffness;
+    system.mass = surface.intrinsic->mass;
+  } else {
+    system.stiffness = cotangent_stiffness(surface.normalized, surface.faces(), adjacency);
+    system.mass = lumped_mass(surface.normalized, surface.faces());
+  }
   if (system.first_order) {
     system.matrix = system.stiffness;
   } else {
     system.face_weight = seen_face_weights(surface.faces(), front_visible, params.hidden_weight);
-    system.matrix = weighted_bilaplacian(
-        system.stiffness, cotangent_stiffness(surface.normalized, surface.faces(), surface.adjacency, system.face_weight),
-        system.mass, params.gradient_weight);
+    const SparseMatrix weighted = cotangent_stiffness(surface.normalized, surface.faces(), adjacency, system.face_weight);
+    // The intrinsic K·M⁻¹·K need not hold an edge of the mesh the flips took away: added as matrices.
+    system.matrix = surface.intrinsic ? SparseMatrix(bilaplacian(system.stiffness, system.mass, 0.0) + params.gradient_weight * weighted)
+                                      : weighted_bilaplacian(system.stiffness, weighted, system.mass, params.gradient_weight);
   }
   system.diagonal = system.matrix.diagonal();
   system.links = std::move(links);

@@ -137,7 +137,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
 }
 
 void ReliefSolver::State::prepare() {
-  prepared.surface = make_surface(mesh, params.frame);
+  prepared.surface = make_surface(mesh, params.frame, params.solve.laplacian);
   prepared.facts = surface_facts(prepared.surface, mesh, params.connect);
   if (solves() && params.solve.backend == SolveBackend::Fast) {
     // The system's ordering (on large meshes METIS, single-threaded, as long as a factorization)
@@ -149,7 +149,7 @@ void ReliefSolver::State::prepare() {
                               rings = system_rings(params.method)]() mutable {
       try {
         Pairs pairs = connection_handles(prepared.surface.normalized, prepared.facts.input_parts, prepared.facts.epsilon);
-        LowerPattern pattern = ring_pattern(prepared.surface.adjacency, rings);
+        LowerPattern pattern = ring_pattern(prepared.surface.system_adjacency(), rings);
         if (linked) pattern = with_pairs(pattern, pairs);
         found.set_value(std::move(pairs));
         return pattern;
@@ -423,7 +423,9 @@ double ReliefSolver::memory_bytes() const {
   const Surface& surface = s.prepared.surface;
   double bytes = mesh_bytes(s.mesh) + mesh_bytes(surface.weld.surface) + bytes_of(surface.weld.representative) +
                  bytes_of(surface.weld.first) + mesh_bytes(surface.welded) + bytes_of(surface.normalized) +
-                 bytes_of(surface.adjacency.offsets) + bytes_of(surface.adjacency.neighbors);
+                 bytes_of(surface.adjacency.offsets) + bytes_of(surface.adjacency.neighbors) +
+                 bytes_of(surface.joined_adjacency.offsets) + bytes_of(surface.joined_adjacency.neighbors);
+  if (surface.intrinsic) bytes += bytes_of(surface.intrinsic->stiffness) + bytes_of(surface.intrinsic->mass);
   bytes += bytes_of(s.prepared.facts.pieces.part) + bytes_of(s.prepared.facts.input_parts.part) + bytes_of(s.prepared.facts.face_sign) +
            bytes_of(s.prepared.facts.on_input_face);
   bytes += bytes_of(s.located.location.positions) + bytes_of(s.located.location.depth) + bytes_of(s.located.location.visibility.from_back) +

@@ -24,7 +24,7 @@ bool Surface::same_as(const Mesh& mesh) const {
   return weld.merged == 0 && faces().rows() == mesh.faces.rows() && faces() == mesh.faces;
 }
 
-Surface make_surface(const Mesh& mesh, const FrameParams& frame) {
+Surface make_surface(const Mesh& mesh, const FrameParams& frame, LaplacianKind laplacian) {
   Surface surface;
   surface.frame = make_frame(mesh.vertices, frame);
   surface.weld = weld_coincident(mesh);
@@ -36,6 +36,22 @@ Surface make_surface(const Mesh& mesh, const FrameParams& frame) {
     throw InputError("the mesh has no area: the corners of every face lie on a line (or nearly)");
   surface.normalized = to_normalized(surface.frame, surface.weld.surface.vertices);
   surface.adjacency = vertex_adjacency(surface.size(), surface.faces());
+  if (laplacian == LaplacianKind::Intrinsic) {
+    surface.intrinsic = intrinsic_laplacian(surface.normalized, surface.faces());
+    const SparseMatrix& stiffness = surface.intrinsic->stiffness;
+    Adjacency& joined = surface.joined_adjacency;
+    joined.offsets.assign(static_cast<size_t>(surface.size()) + 1, 0);
+    std::vector<int> row;
+    for (int v = 0; v < surface.size(); ++v) {
+      row.assign(surface.adjacency.begin(v), surface.adjacency.end(v));
+      for (SparseMatrix::InnerIterator entry(stiffness, v); entry; ++entry)
+        if (entry.row() != v) row.push_back(static_cast<int>(entry.row()));
+      std::sort(row.begin(), row.end());
+      row.erase(std::unique(row.begin(), row.end()), row.end());
+      joined.neighbors.insert(joined.neighbors.end(), row.begin(), row.end());
+      joined.offsets[v + 1] = static_cast<int>(joined.neighbors.size());
+    }
+  }
   return surface;
 }
 

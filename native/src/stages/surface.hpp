@@ -6,9 +6,11 @@
 #include "mesh/topology.hpp"
 #include "mesh/weld.hpp"
 
+#include <rilievo/laplacian.hpp>
 #include <rilievo/params.hpp>
 #include <rilievo/relief.hpp>
 
+#include <optional>
 #include <vector>
 
 namespace rilievo {
@@ -21,8 +23,13 @@ struct Surface {
   ReliefFrame frame;
   Vertices normalized;  // rotated, longest side 1: the operators' geometry
   Adjacency adjacency;
+  // With LaplacianKind::Intrinsic: the intrinsic Laplacian, and the adjacency joined with its
+  // edges (a flip joins two vertices no face does), which the system's pattern spans.
+  std::optional<Laplacian> intrinsic;
+  Adjacency joined_adjacency;
 
   const Faces& faces() const { return weld.surface.faces; }
+  const Adjacency& system_adjacency() const { return intrinsic ? joined_adjacency : adjacency; }
   int size() const { return static_cast<int>(weld.surface.vertices.rows()); }
   // The first input vertex at each surface vertex, ascending: what the caller's handle sets name.
   std::vector<int> to_input(const std::vector<int>& surface_vertices) const;
@@ -33,7 +40,7 @@ struct Surface {
 };
 
 // Throws InputError when no surface is left (every face degenerate, or no area at all).
-Surface make_surface(const Mesh& mesh, const FrameParams& frame);
+Surface make_surface(const Mesh& mesh, const FrameParams& frame, LaplacianKind laplacian = LaplacianKind::Cotangent);
 
 // What else the mesh alone says: its pieces and parts, their orientation, its scale.
 struct SurfaceFacts {
