@@ -5,6 +5,8 @@ import time
 
 import bpy
 
+from .engine import engine
+
 # Jobs whose worker still runs: a file load or undo makes their results stale, unregistering
 # stops them.
 RUNNING = set()
@@ -43,7 +45,12 @@ class EngineJob:
 
     def _run(self, work):
         try:
-            self.result = work(self._progress, self.cancel)
+            result = work(self._progress, self.cancel)
+            if self.cancel.is_set():
+                # Told to stop after the engine's last boundary (while its result was converted):
+                # stopped all the same, as a stop at a boundary would have, the result dropped.
+                raise engine.Cancelled("stopped after the last stage")
+            self.result = result
         except Exception as error:  # handed to the main thread, which reports it
             self.error = error
         finally:
