@@ -12,6 +12,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 namespace rilievo {
 namespace {
@@ -25,6 +27,14 @@ ReliefParams at_alpha(double alpha, bool connect = true) {
   params.locate.alpha = alpha;
   params.connect.enabled = connect;
   return params;
+}
+
+// A mesh of ../shared/meshes and the view tests/data/shared_views.json gives it under `kind`.
+std::filesystem::path shared_mesh(const std::string& file) { return std::filesystem::path(RILIEVO_SHARED_MESHES) / file; }
+Eigen::Vector3d shared_view(const char* kind, const std::string& file) {
+  const nlohmann::json views = nlohmann::json::parse(std::ifstream(RILIEVO_SHARED_VIEWS));
+  const auto view = views[kind][file].get<std::vector<double>>();
+  return {view[0], view[1], view[2]};
 }
 
 void expect_parts_kept_together(const Mesh& mesh, const Relief& relief) {
@@ -147,15 +157,13 @@ TEST(MultiPart, NothingCutWhereCompressionCutsAThinFin) {
 class SharedMultiPart : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedMultiPart, TouchingPartsStayTogetherAndNothingIsCut) {
-  const std::filesystem::path path = std::filesystem::path(RILIEVO_SHARED_MESHES) / GetParam();
+  const std::filesystem::path path = shared_mesh(GetParam());
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path << " not found, test skipped";
-  const nlohmann::json views = nlohmann::json::parse(std::ifstream(RILIEVO_SHARED_VIEWS));
-  const auto view = views["multi_part"][GetParam()].get<std::vector<double>>();
   const Mesh mesh = read_mesh(path.string());
   for (const double alpha : {0.7, 0.35}) {
     SCOPED_TRACE(alpha);
     ReliefParams params = at_alpha(alpha);
-    params.frame.view = {view[0], view[1], view[2]};
+    params.frame.view = shared_view("multi_part", GetParam());
     const Relief joined = make_relief(mesh, params);
     EXPECT_GT(joined.input.parts, 1);
     EXPECT_EQ(joined.quality.front_cut, 0.0);
@@ -186,15 +194,13 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
 class SharedHardSurface : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
-  const std::filesystem::path path = std::filesystem::path(RILIEVO_SHARED_MESHES) / GetParam();
+  const std::filesystem::path path = shared_mesh(GetParam());
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared meshes absent: " << path << " not found, test skipped";
-  const nlohmann::json views = nlohmann::json::parse(std::ifstream(RILIEVO_SHARED_VIEWS));
-  const auto view = views["hard_surface"][GetParam()].get<std::vector<double>>();
   const Mesh mesh = read_mesh(path.string());
   for (const double alpha : {0.7, 0.35}) {
     SCOPED_TRACE(alpha);
     ReliefParams params = at_alpha(alpha);
-    params.frame.view = {view[0], view[1], view[2]};
+    params.frame.view = shared_view("hard_surface", GetParam());
     const Relief relief = make_relief(mesh, params);
     ASSERT_TRUE(relief.vertices.allFinite());
     EXPECT_EQ(relief.vertices.rows(), mesh.vertices.rows());

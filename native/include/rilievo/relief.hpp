@@ -23,7 +23,7 @@ struct Quality {
   double depth_ratio = 0.0;         // relief depth / input depth extent
   double cusp_share = 0.0;          // share of the Laplacian residual sitting on handles
   double connection_stretch = 0.0;  // farthest apart a pair of touching parts ends, in ε
-  int spikes = 0;                   // vertices farther than 5 mean edges from the plane of their neighbours
+  int spikes = 0;                   // vertices farther from their neighbours' plane than 5 of their input edges
 };
 
 // What the input's mesh is like, and what was done about it (see hygiene.cpp).

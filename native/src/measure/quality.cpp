@@ -98,12 +98,12 @@ int count_spikes(const Vertices& positions, const Vertices& reference, const Fac
     const int degree = adjacency.degree(static_cast<int>(v));
     if (degree < 3) continue;
     double edges = 0.0;
-    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
-      edges += (reference.row(*w) - reference.row(v)).norm();
-    const double limit = reach * edges / degree;
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w)
+    for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w) {
+      edges += (reference.row(*w) - reference.row(v)).norm();
       centre += positions.row(*w).transpose();
+    }
+    const double limit = reach * edges / degree;
     centre /= degree;
     Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
     for (const int* w = adjacency.begin(static_cast<int>(v)); w != adjacency.end(static_cast<int>(v)); ++w) {
