@@ -220,9 +220,12 @@ void write_plot(const std::string& path, const std::vector<nlohmann::json>& resu
 int main(int argc, char** argv) {
   CLI::App app{"Benchmark the relief pipeline against a bare CHOLMOD factor + solve."};
   std::vector<int> sizes{20000, 100000, 500000, 1000000};
-  std::string shared, out;
+  std::string shared, views, out;
   app.add_option("--sizes", sizes, "vertex counts of the generated blobs");
   app.add_option("--shared", shared, "../shared/meshes: adds igea, horse and armadillo-libigl when present");
+  app.add_option("--views", views,
+                 "tests/data/shared_views.json: with --shared, adds its multi-part and hard-surface meshes, each from "
+                 "its view");
   app.add_option("--out", out, "write the Markdown table here too");
   std::string only;
   app.add_option("--only", only, "run only the cases whose name contains this (e.g. igea)");
@@ -248,6 +251,17 @@ int main(int argc, char** argv) {
         const std::string path = (std::filesystem::path(shared) / file).string();
         cases.push_back({file, [path] { return read_mesh(path); }, view});
       }
+  // The many-part and hard-surface models, where connection handles and bad triangles cost most.
+  if (!shared.empty() && !views.empty()) {
+    const nlohmann::json shared_views = nlohmann::json::parse(std::ifstream(views));
+    for (const char* kind : {"multi_part", "hard_surface"})
+      for (const auto& [file, view] : shared_views.at(kind).items())
+        if (std::filesystem::exists(std::filesystem::path(shared) / file)) {
+          const std::string path = (std::filesystem::path(shared) / file).string();
+          cases.push_back({file, [path] { return read_mesh(path); },
+                           Eigen::Vector3d(view[0].get<double>(), view[1].get<double>(), view[2].get<double>())});
+        }
+  }
 
   const char* stage_names[] = {"frame",   "locate", "back_handles", "attach",   "connect",
                                "targets", "enhance", "solve",       "depth_fit", "quality"};

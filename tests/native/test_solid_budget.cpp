@@ -90,6 +90,59 @@ TEST(SolidBudget, ARunOverTheLimitIsRefusedBeforeAnyWorkWithAResolutionThatFits)
   EXPECT_EQ(dry["solid"]["finest_resolution_mm"].get<double>(), fits);
 }
 
+// Sheets are thin: thickened, their voxels cover both their sides, twice the faces their area
+// alone gives. The estimate learns of them once the volume is made, and refuses there, before the
+// meshing, a solid whose thin parts take it over the limit.
+TEST(SolidBudget, ThinPartsCountTwiceAndCanRefuseTheSolidBeforeItIsMeshed) {
+  // Louvres: flat slats tilted to the view, apart. A slat is a plane, so the fan that closes its
+  // border lies in it too, and so does its relief.
+  std::vector<Mesh> slats;
+  for (int k = 0; k < 4; ++k) {
+    Mesh slat = shapes::height_field(12, [](double, double) { return 0.0; });
+    for (Eigen::Index v = 0; v < slat.vertices.rows(); ++v) {
+      const double across = 0.5 * (slat.vertices(v, 0) + 1.0), along = slat.vertices(v, 1);
+      slat.vertices.row(v) << 0.6 * k + 0.3 * across, along, 0.3 * across;
+    }
+    slats.push_back(slat);
+  }
+  const Mesh sheet = shapes::merge(slats);
+  const PrintParams print = kept(0.2);
+  const Printable made = make_printable(sheet, along_minus_z(), print);
+  const SolidFigures& f = made.solid_figures;
+  ASSERT_GT(f.thin_area_mm2, 0.5 * f.area_mm2) << "the slats are not found thin";
+  const SolidEstimate without = estimate_kept_solid(f.area_mm2, print.resolution_mm);
+  const SolidEstimate with = estimate_kept_solid(f.area_mm2, print.resolution_mm, f.thin_area_mm2);
+  std::cout << "faces: " << f.faces_voxelized << " made, " << without.faces << " estimated from the area, " << with.faces
+            << " with the thin parts\n";
+  const double voxelized = static_cast<double>(f.faces_voxelized);
+  EXPECT_NEAR(with.faces, voxelized, 0.25 * voxelized);
+  EXPECT_LT(without.faces, 0.7 * voxelized) << "the area alone would have been enough";
+
+  ReliefParams params = along_minus_z();
+  params.solve.memory_limit_bytes =
+      estimate_run(sheet.vertices.rows()).peak_bytes + 0.5 * (without.peak_bytes + with.peak_bytes);
+  std::vector<std::string> steps;
+  std::string refusal;
+  try {
+    make_printable(sheet, params, print, std::nullopt, [&](const StageEvent& event) {
+      if (event.fraction && (steps.empty() || steps.back() != event.step)) steps.push_back(event.step);
+      return true;
+    });
+  } catch (const InputError& e) {
+    refusal = e.what();
+  }
+  std::smatch found;
+  ASSERT_TRUE(std::regex_search(refusal, found, std::regex("choose a resolution of at least ([0-9.]+) mm"))) << refusal;
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.back(), "thin parts") << "refused elsewhere than before the meshing";
+  // The resolution it names fits, thin parts and all.
+  const double fits = std::stod(found[1]);
+  EXPECT_GT(fits, print.resolution_mm);
+  EXPECT_LE(estimate_run(sheet.vertices.rows()).peak_bytes +
+                estimate_kept_solid(f.area_mm2, fits, f.thin_area_mm2).peak_bytes,
+            params.solve.memory_limit_bytes);
+}
+
 TEST(SolidBudget, ThePlateStageTellsItsStepsAndStopsAtOne) {
   const Mesh mesh = shapes::skeleton(2);
   std::vector<std::pair<std::string, double>> steps;

@@ -118,9 +118,10 @@ RunEstimate estimate_printable(const Mesh& mesh, const ReliefParams& relief_para
 
 // The whole way from a mesh: relief (ReliefParams, relief frame), exact depth, size, plate,
 // solid and height map; its result's total_seconds the whole way's. Throws InputError for bad
-// combinations, and, before any work and again before the solid, when the estimate
-// (estimate_printable) needs more memory than relief_params.solve.memory_limit_bytes allows (0:
-// what the machine has free), naming for a kept solid the resolution that would fit.
+// combinations, and, before any work, again before the solid and once more when the solid's thin
+// parts are known, when the estimate (estimate_printable) needs more memory than
+// relief_params.solve.memory_limit_bytes allows (0: what the machine has free), naming for a kept
+// solid the resolution that would fit.
 Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, const PrintParams& print_params,
                          const std::optional<HandleSets>& handles = std::nullopt, const ProgressFn& progress = {});
 
@@ -128,9 +129,10 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
 nlohmann::json print_report(const Printable& printable, const PrintParams& params);
 
 // The solid and the height map from a relief already in millimetres (relief frame). `progress`
-// hears the "plate" stage's steps on the way (not its start and end) and may stop it there.
+// hears the "plate" stage's steps on the way (not its start and end) and may stop it there;
+// `check` the kept solid's estimate once its thin parts are known, and may refuse it there.
 Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map,
-                 SolidFigures* figures = nullptr, const ProgressFn& progress = {});
+                 SolidFigures* figures = nullptr, const ProgressFn& progress = {}, const SolidCheck& check = {});
 
 // Writes a solid as 3MF (lib3mf: millimetres, one object) or as any mesh file write_mesh_atomic
 // writes, atomically: the file is whole or not there. Throws InputError for an unknown extension.

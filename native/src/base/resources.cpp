@@ -36,6 +36,9 @@ namespace {
 // at a voxel of 1 mm; the bytes and seconds each of those faces costs (its points, the field
 // around it, its share of the simplification), and what the stage needs whatever its size.
 constexpr double kFacesPerSquareVoxel = 8.5;
+// A thin part's other side, thickened: a sheet's rim and both sides bent alike make more (the
+// truck's shells and the tests' slats).
+constexpr double kThinFacesPerSquareVoxel = 10.5;
 constexpr double kBytesPerFace = 105.0, kBaseBytes = 120e6;
 constexpr double kSecondsPerFace = 3.5e-6, kBaseSeconds = 0.5;
 // The filled front: per sample, its heights, cells and triangulation.
@@ -50,11 +53,12 @@ std::string millimetres(double mm) {
 
 }  // namespace
 
-SolidEstimate estimate_kept_solid(double area_mm2, double resolution_mm) {
+SolidEstimate estimate_kept_solid(double area_mm2, double resolution_mm, double thin_area_mm2) {
   SolidEstimate estimate;
   estimate.resolution_mm = resolution_mm;
   estimate.area_mm2 = area_mm2;
-  estimate.faces = kFacesPerSquareVoxel * area_mm2 / (resolution_mm * resolution_mm);
+  estimate.thin_area_mm2 = thin_area_mm2;
+  estimate.faces = (kFacesPerSquareVoxel * area_mm2 + kThinFacesPerSquareVoxel * thin_area_mm2) / (resolution_mm * resolution_mm);
   estimate.peak_bytes = kBaseBytes + kBytesPerFace * estimate.faces;
   estimate.seconds = kBaseSeconds + kSecondsPerFace * estimate.faces;
   return estimate;
@@ -76,10 +80,11 @@ RunEstimate with_solid(RunEstimate run, const SolidEstimate& solid) {
   return run;
 }
 
-double finest_kept_resolution(double area_mm2, double bytes) {
+double finest_kept_resolution(double area_mm2, double thin_area_mm2, double bytes) {
   if (!(bytes > kBaseBytes)) return 0.0;
   const double faces = (bytes - kBaseBytes) / kBytesPerFace;
-  const double resolution = std::ceil(100.0 * std::sqrt(kFacesPerSquareVoxel * area_mm2 / faces)) / 100.0;
+  const double resolution =
+      std::ceil(100.0 * std::sqrt((kFacesPerSquareVoxel * area_mm2 + kThinFacesPerSquareVoxel * thin_area_mm2) / faces)) / 100.0;
   return resolution <= 10.0 ? std::max(resolution, 0.01) : 0.0;
 }
 
@@ -100,7 +105,7 @@ void check_memory(const RunEstimate& estimate, double limit_bytes) {
   const std::string allowed = gigabytes(limit) + (given ? " allowed" : " available");
   if (estimate.solid && estimate.solid->kept && estimate.peak_bytes - estimate.solid->peak_bytes <= limit) {
     const SolidEstimate& solid = *estimate.solid;
-    const double finest = finest_kept_resolution(solid.area_mm2, limit - (estimate.peak_bytes - solid.peak_bytes));
+    const double finest = finest_kept_resolution(solid.area_mm2, solid.thin_area_mm2, limit - (estimate.peak_bytes - solid.peak_bytes));
     throw InputError("keeping the undercuts at a resolution of " + millimetres(solid.resolution_mm) + " needs about " +
                      gigabytes(estimate.peak_bytes) + " of memory, more than the " + allowed + ": " +
                      (finest > 0.0 ? "choose a resolution of at least " + millimetres(finest) + " (--resolution-mm), " : "") +

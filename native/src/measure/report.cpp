@@ -20,7 +20,7 @@ nlohmann::json estimate_json(const RunEstimate& estimate, double memory_limit_by
       part.update({{"resolution_mm", solid->resolution_mm}, {"area_mm2", solid->area_mm2}, {"faces_voxelized", solid->faces}});
       // The finest resolution that fits beside the relief, when this one does not.
       const double left = memory_limit_bytes - (estimate.peak_bytes - solid->peak_bytes);
-      part["finest_resolution_mm"] = finest_kept_resolution(solid->area_mm2, left);
+      part["finest_resolution_mm"] = finest_kept_resolution(solid->area_mm2, solid->thin_area_mm2, left);
     } else {
       part["samples"] = solid->samples;
     }

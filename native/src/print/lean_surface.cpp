@@ -23,6 +23,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/box_intersection_d.h>
 #include <Eigen/Geometry>
 #include <meshoptimizer.h>
 
@@ -34,6 +35,7 @@
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <mutex>
 #include <optional>
 #ifdef _OPENMP
 #include <omp.h>
@@ -149,10 +151,15 @@ std::vector<int> topology_defects(const Triangles& faces, int vertex_count, cons
   return sorted_unique(std::move(meeting.wrong));
 }
 
-// Faces some other face crosses (CGAL; faces sharing a vertex or an edge cross only if they
-// overlap), on one core or, `in_parallel`, on all.
-std::vector<int> crossing_faces(const std::vector<Eigen::Vector3d>& points, const Triangles& faces, bool in_parallel = false) {
+// Faces some other face crosses (CGAL's test: faces sharing a vertex or an edge cross only if they
+// overlap) and faces of no area, on one core or, `in_parallel`, on all. Two faces of one `group`
+// at or above 0 are not tested against each other: they are of a surface already found free of
+// crossings, and most of a check's boxes that meet are of such pairs.
+std::vector<int> crossing_faces(const std::vector<Eigen::Vector3d>& points, const Triangles& faces,
+                                const std::vector<int>& group, bool in_parallel = false) {
   using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, Surface::Face_index,
+                                                        CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
   Surface mesh;
   std::vector<int> local(points.size(), -1);
   std::vector<Surface::Vertex_index> vertex;
@@ -164,13 +171,41 @@ std::vector<int> crossing_faces(const std::vector<Eigen::Vector3d>& points, cons
       }
   // The topology is checked first, so every face is added and a face's index is its place in `faces`.
   for (const Eigen::Vector3i& f : faces) mesh.add_face(vertex[local[f[0]]], vertex[local[f[1]]], vertex[local[f[2]]]);
-  std::vector<std::pair<Surface::Face_index, Surface::Face_index>> pairs;
-  if (in_parallel)
-    CGAL::Polygon_mesh_processing::self_intersections<CGAL::Parallel_if_available_tag>(mesh, std::back_inserter(pairs));
-  else
-    CGAL::Polygon_mesh_processing::self_intersections(mesh, std::back_inserter(pairs));
   std::vector<int> crossing;
-  for (const auto& [a, b] : pairs) crossing.push_back(static_cast<int>(a)), crossing.push_back(static_cast<int>(b));
+  std::vector<Box> boxes;
+  boxes.reserve(faces.size());
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+    const Kernel::Point_3 &a = mesh.point(vertex[local[faces[f][0]]]), &b = mesh.point(vertex[local[faces[f][1]]]),
+                          &c = mesh.point(vertex[local[faces[f][2]]]);
+    if (CGAL::collinear(a, b, c))
+      crossing.push_back(f);
+    else
+      boxes.emplace_back(a.bbox() + b.bbox() + c.bbox(), Surface::Face_index(static_cast<Surface::size_type>(f)));
+  }
+  std::vector<const Box*> pointers;
+  pointers.reserve(boxes.size());
+  for (const Box& box : boxes) pointers.push_back(&box);
+  // CGAL's own test of two faces for crossing (what self_intersections runs on each pair of
+  // boxes that meet), not part of its documented interface; Debian's CGAL is 5.5.
+  const Kernel kernel;
+  const auto segment = kernel.construct_segment_3_object();
+  const auto triangle = kernel.construct_triangle_3_object();
+  const auto intersect = kernel.do_intersect_3_object();
+  std::mutex found;
+  const auto test = [&](const Box* x, const Box* y) {
+    const int f = static_cast<int>(x->info()), g = static_cast<int>(y->info());
+    if (group[f] >= 0 && group[f] == group[g]) return;
+    if (CGAL::Polygon_mesh_processing::internal::do_faces_intersect<Kernel>(
+            mesh.halfedge(x->info()), mesh.halfedge(y->info()), mesh, mesh.points(), segment, triangle, intersect)) {
+      const std::lock_guard<std::mutex> lock(found);
+      crossing.push_back(f), crossing.push_back(g);
+    }
+  };
+  constexpr std::ptrdiff_t cutoff = 2000;  // self_intersections' own
+  if (in_parallel)
+    CGAL::box_self_intersection_d<CGAL::Parallel_if_available_tag>(pointers.begin(), pointers.end(), test, cutoff);
+  else
+    CGAL::box_self_intersection_d<CGAL::Sequential_tag>(pointers.begin(), pointers.end(), test, cutoff);
   return sorted_unique(std::move(crossing));
 }
 
@@ -231,6 +266,16 @@ class Bins {
     return -1;
   }
 
+  // As near, with the face `guess` (or −1) tried first: points met in turn along a surface mostly
+  // find the same face.
+  int near(const Eigen::Vector3d& p, double squared, int guess) const {
+    if (guess >= 0) {
+      const Eigen::Vector3i& t = faces_[guess];
+      if (squared_distance(p, points_[t[0]], points_[t[1]], points_[t[2]]) <= squared) return guess;
+    }
+    return near(p, squared);
+  }
+
  private:
   Eigen::Vector3i cube_of(const Eigen::Vector3d& p) const {
     return ((p - low_) / cell_).array().floor().cast<int>();
@@ -268,14 +313,22 @@ std::vector<int> far_vertices(const std::vector<Eigen::Vector3d>& points, const 
   std::vector<int> home(static_cast<size_t>(n), -1);
   {
     const Bins lean(points, simplified, 4.0 * voxel, tolerance);
-    const auto strays = [&](const Eigen::Vector3d& p) { return lean.near(p, squared) < 0; };
+    int last = -1;  // the face the last point found
+    const auto strays = [&](const Eigen::Vector3d& p) {
+      const int face = lean.near(p, squared, last);
+      if (face >= 0) last = face;
+      return face < 0;
+    };
     std::vector<std::uint8_t> seen(static_cast<size_t>(n), 0);
     for (const Eigen::Vector3i& f : given) {
       for (const int v : f)
         if (!kept[v] && !seen[v]) {
           seen[v] = 1;
-          home[v] = lean.near(points[v], squared);
-          if (home[v] < 0) far.push_back(v);
+          home[v] = lean.near(points[v], squared, last);
+          if (home[v] < 0)
+            far.push_back(v);
+          else
+            last = home[v];
         }
       if (sample_given && any_sample(points, f, strays)) far.insert(far.end(), f.begin(), f.end());
     }
@@ -340,6 +393,7 @@ struct TileResult {
   Triangles faces;
   int rounds = 0;
   long long frozen = 0;
+  size_t as_given = 0;    // how many of `faces`, at their start, are as they were given
   bool restored = false;  // the checks never passed: the faces as given
 };
 
@@ -399,18 +453,23 @@ TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile&
     std::vector<unsigned int> simplified(input.size());
     const size_t count = meshopt_simplify(simplified.data(), input.data(), input.size(), positions.data(), n,
                                           3 * sizeof(float), 0, target, meshopt_SimplifyLockBorder, nullptr);
+    const size_t frozen_count = out.size();
     for (size_t i = 0; i < count; i += 3)
       out.emplace_back(static_cast<int>(simplified[i]), static_cast<int>(simplified[i + 1]), static_cast<int>(simplified[i + 2]));
 
     std::vector<int> trouble;
     for (const int f : topology_defects(out, n, given)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
-    if (trouble.empty())
-      for (const int f : crossing_faces(tile_points, out)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
+    if (trouble.empty()) {
+      std::vector<int> group(out.size(), -1);  // the frozen faces, as given, one group
+      std::fill(group.begin(), group.begin() + static_cast<std::ptrdiff_t>(frozen_count), 0);
+      for (const int f : crossing_faces(tile_points, out, group)) trouble.insert(trouble.end(), out[f].begin(), out[f].end());
+    }
     if (trouble.empty()) trouble = far_vertices(tile_points, own, out, count / 3, tolerance, voxel, !tile.voxels);
     if (trouble.empty()) {
       for (Eigen::Vector3i& f : out)
         for (int& v : f) v = global[v];
       result.faces = std::move(out);
+      result.as_given = frozen_count;
       return result;
     }
     // A new try moves collapses elsewhere too; from the third on, the faces two rings around each
@@ -427,6 +486,7 @@ TileResult simplify_tile(const std::vector<Eigen::Vector3d>& points, const Tile&
   result.rounds = most_rounds;
   result.restored = true;
   result.faces = faces;
+  result.as_given = faces.size();
   return result;
 }
 
@@ -565,16 +625,41 @@ LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& fac
         if (failure) std::rethrow_exception(failure);
       Triangles whole;
       std::vector<int> tile_of;
+      // The faces as given, of every tile, one group: they passed the last check; a tile's
+      // others, one group each: its own check passed them.
+      // After the first round, the tiles not redone join them: the last check passed them too,
+      // and only faces within reach of a redone tile's square can cross one of its faces.
+      std::vector<std::uint8_t> redone_now(given.size(), first_round ? 1 : 0);
+      std::vector<std::array<long long, 2>> redone_squares;
+      if (!first_round)
+        for (const size_t t : todo) redone_now[t] = 1, redone_squares.push_back(given[t].square);
+      std::sort(redone_squares.begin(), redone_squares.end());
+      std::vector<int> group;
       for (size_t t = 0; t < given.size(); ++t) {
         whole.insert(whole.end(), done[t].faces.begin(), done[t].faces.end());
         tile_of.insert(tile_of.end(), done[t].faces.size(), static_cast<int>(t));
+        const size_t as_given = redone_now[t] ? done[t].as_given : done[t].faces.size();
+        group.insert(group.end(), as_given, 0);
+        group.insert(group.end(), done[t].faces.size() - as_given, 1 + static_cast<int>(t));
       }
+      const auto near_redone = [&](const Eigen::Vector3i& t) {
+        if (first_round) return true;
+        const Eigen::Vector3d low = points[t[0]].cwiseMin(points[t[1]]).cwiseMin(points[t[2]]).array() - reach;
+        const Eigen::Vector3d high = points[t[0]].cwiseMax(points[t[1]]).cwiseMax(points[t[2]]).array() + reach;
+        const std::array<long long, 2> from = square_of(low, side, shift), to = square_of(high, side, shift);
+        for (long long i = from[0]; i <= to[0]; ++i)
+          for (long long j = from[1]; j <= to[1]; ++j)
+            if (std::binary_search(redone_squares.begin(), redone_squares.end(), std::array<long long, 2>{i, j})) return true;
+        return false;
+      };
       std::vector<int> wrong = topology_defects(whole, n, before);
       if (wrong.empty()) {
         const std::vector<int> seams = near_seams(points, whole, side, shift, reach);
         Triangles near;
-        for (const int f : seams) near.push_back(whole[f]);
-        for (const int f : crossing_faces(points, near, true)) wrong.push_back(seams[f]);
+        std::vector<int> near_face, near_group;
+        for (const int f : seams)
+          if (near_redone(whole[f])) near.push_back(whole[f]), near_face.push_back(f), near_group.push_back(group[f]);
+        for (const int f : crossing_faces(points, near, near_group, true)) wrong.push_back(near_face[f]);
       }
       std::vector<int> involved;
       for (const int f : wrong)
@@ -592,6 +677,7 @@ LeanFigures simplify_within(std::vector<Eigen::Vector3d>& points, Triangles& fac
           todo.push_back(static_cast<size_t>(t));
         } else {
           done[t].faces = given[t].faces;
+          done[t].as_given = given[t].faces.size();
           done[t].restored = true;
         }
       }

@@ -251,7 +251,7 @@ std::vector<std::uint8_t> plate_cells(const FrontSamples& s, const PrintParams& 
 }  // namespace
 
 Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* height_map, SolidFigures* figures,
-                 const ProgressFn& progress) {
+                 const ProgressFn& progress, const SolidCheck& check) {
   validate_print_params(params);
   validate_mesh(relief_mm);
   const auto start = std::chrono::steady_clock::now();
@@ -278,7 +278,7 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
   const std::vector<std::uint8_t> cell = plate_cells(s, params);
   Mesh top;
   if (params.undercuts == Undercuts::Keep) {
-    const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm, step_range(step, 0.0, 0.95));
+    const KeptSurface kept = kept_surface(relief_mm, params.resolution_mm, step_range(step, 0.0, 0.95), check);
     made.voxel_mm = kept.voxel_mm;
     made.area_mm2 = area_above_plane(relief_mm);
     made.voxels = kept.active_voxels;
@@ -354,8 +354,8 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   validate_print_params(print_params);
   validate_mesh(mesh);
   validate_params(relief_params);
-  // Refused before any work when the estimate outgrows the memory, and again before the solid
-  // from the relief as made.
+  // Refused before any work when the estimate outgrows the memory, again before the solid from
+  // the relief as made, and once more when the solid's thin parts are known.
   check_memory(estimate_printable(mesh, relief_params, print_params), relief_params.solve.memory_limit_bytes);
   const auto started = std::chrono::steady_clock::now();
   ReliefParams params = relief_params;
@@ -390,11 +390,13 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   out.height_mm = height * out.mm_per_unit;
   out.margin_mm = plate_margin_mm(out.relief, print_params);
   out.result = solver.relief();
-  if (print_params.base_mm > 0.0)
-    check_memory(with_solid(estimate_run(mesh.vertices.rows()), solid_estimate(out.relief, print_params)),
-                 relief_params.solve.memory_limit_bytes);
-  run_stage("plate", progress, 0.0, out.result.seconds,
-            [&] { out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures, progress); });
+  const auto check = [&](const SolidEstimate& solid) {
+    check_memory(with_solid(estimate_run(mesh.vertices.rows()), solid), relief_params.solve.memory_limit_bytes);
+  };
+  if (print_params.base_mm > 0.0) check(solid_estimate(out.relief, print_params));
+  run_stage("plate", progress, 0.0, out.result.seconds, [&] {
+    out.solid = plate_solid(out.relief, print_params, &out.height_map, &out.solid_figures, progress, check);
+  });
   out.result.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return out;
 }

@@ -16,6 +16,7 @@
 #include "mesh/topology.hpp"
 
 #include <rilievo/errors.hpp>
+#include <rilievo/printable.hpp>
 
 #include <Eigen/Geometry>
 #include <openvdb/openvdb.h>
@@ -358,13 +359,12 @@ void open_at_plane(std::vector<Eigen::Vector3d>& points, Triangles& faces, doubl
 // the plate's faces there would pinch the solid: each fan of faces around it gets a vertex of its
 // own, moved `shift` in the plane towards that fan, so the footprints no longer touch.
 void unpinch(std::vector<Eigen::Vector3d>& points, Triangles& faces, double shift) {
-  std::unordered_map<int, int> leaving;  // border edges that start at each vertex
-  for (const auto& [a, b] : edges_on_plane(points, faces)) ++leaving[a];
+  std::vector<std::uint8_t> leaving(points.size(), 0);  // border edges that start at each vertex, up to 2
+  for (const auto& [a, b] : edges_on_plane(points, faces)) leaving[a] = static_cast<std::uint8_t>(std::min(2, leaving[a] + 1));
   std::unordered_map<int, std::vector<int>> around;
   for (int f = 0; f < static_cast<int>(faces.size()); ++f)
     for (int k = 0; k < 3; ++k)
-      if (const auto found = leaving.find(faces[f][k]); found != leaving.end() && found->second > 1)
-        around[faces[f][k]].push_back(f);
+      if (leaving[faces[f][k]] > 1) around[faces[f][k]].push_back(f);
   for (const auto& [v, incident] : around) {
     // Fans: faces around v joined across the edges from v they share.
     DisjointSets fans(static_cast<int>(incident.size()));
@@ -405,7 +405,7 @@ void unpinch(std::vector<Eigen::Vector3d>& points, Triangles& faces, double shif
 
 }  // namespace
 
-KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step) {
+KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step, const SolidCheck& check) {
   static std::once_flag initialised;
   std::call_once(initialised, [] { openvdb::initialize(); });
   KeptSurface out;
@@ -446,6 +446,9 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const Step
     }
     out.thin_faces = static_cast<int>(thin.size());
   }
+  // Thickened, a thin part's voxels cover both its sides: more faces than the estimate before
+  // the volume could know of, and the meshing and simplifying are most of the memory.
+  if (check && !thin.empty()) check(estimate_kept_solid(area_above_plane(relief_mm), resolution_mm, out.thin_area_mm2));
   Grid::Ptr shell;
   if (!thin.empty())
     shell = distance_field(soup, thin, *transform, h, openvdb::tools::UNSIGNED_DISTANCE_FIELD,

@@ -5,6 +5,7 @@
 #include "print/solid_plate.hpp"
 
 #include <rilievo/mesh.hpp>
+#include <rilievo/resources.hpp>
 
 #include <array>
 #include <vector>
@@ -28,8 +29,9 @@ struct KeptSurface {
 
 // The relief (millimetres, relief frame) at `resolution_mm`: voxels of that, parts thinner
 // than it thickened to it. `step` hears its steps (volume, thin parts, meshing, simplifying) as
-// fractions of it. Throws InputError when nothing of the relief is above the plane.
-KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step);
+// fractions of it; `check`, when there are thin parts, the estimate with them before the meshing.
+// Throws InputError when nothing of the relief is above the plane.
+KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const StepFn& step, const SolidCheck& check = {});
 
 // The kept surface and the plane around it inside the plate's `outline` (cell_outline of
 // `cells` on the samples x, y): one surface facing up whose boundary is the outline, ready for
