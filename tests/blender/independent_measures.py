@@ -160,8 +160,7 @@ def ray_cast_visible(vertices, faces, toward_viewer):
     offset = RAY_OFFSET * float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
     direction = Vector(toward_viewer)
     on_face = np.zeros(len(vertices), dtype=bool)
-    for f in faces:
-        on_face[list(f)] = True
+    on_face[[v for f in faces for v in f]] = True
     visible = np.zeros(len(vertices), dtype=bool)
     for v in np.flatnonzero(on_face):
         origin = Vector(vertices[v]) + offset * direction
@@ -171,14 +170,11 @@ def ray_cast_visible(vertices, faces, toward_viewer):
 
 def with_area(vertices, faces):
     """The faces whose corners do not lie on a line (to 1e-10 of the longest edge, squared)."""
-    kept = []
-    for f in faces:
-        p = vertices[list(f)]
-        cross = np.cross(p[1] - p[0], p[2] - p[0])
-        longest = max(np.sum((p[1] - p[0]) ** 2), np.sum((p[2] - p[1]) ** 2), np.sum((p[0] - p[2]) ** 2))
-        if np.linalg.norm(cross) > 1e-10 * longest:
-            kept.append(f)
-    return kept
+    corners = np.asarray([list(f)[:3] for f in faces], dtype=np.int64).reshape(-1, 3)
+    a, b, c = (vertices[corners[:, k]] for k in range(3))
+    cross = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    longest = np.max([np.sum((b - a) ** 2, axis=1), np.sum((c - b) ** 2, axis=1), np.sum((a - c) ** 2, axis=1)], axis=0)
+    return [faces[k] for k in np.flatnonzero(cross > 1e-10 * longest)]
 
 
 def independent(input_path, relief_path, view):
@@ -209,8 +205,7 @@ def independent(input_path, relief_path, view):
     angled = counted.copy()
     for kept in (source_faces, shown_faces):
         has = np.zeros(len(vertices), dtype=bool)
-        for f in kept:
-            has[list(f)] = True
+        has[[v for f in kept for v in f]] = True
         angled &= has
     cosine = np.clip(np.einsum("ij,ij->i", n_in[angled], n_out[angled]), -1.0, 1.0)
     return {"mna_deg": float(np.degrees(np.arccos(cosine)).mean()),

@@ -1,6 +1,7 @@
 // Stages 2 and 3: back handles and attaching points (back_handles.hpp, attach.hpp).
 #include "stages/attach.hpp"
 #include "stages/back_handles.hpp"
+#include "stages/constraints.hpp"
 #include "stages/locate.hpp"
 #include "mesh/operators.hpp"
 #include "mesh/topology.hpp"
@@ -261,6 +262,42 @@ TEST(StageAttach, PartitionOfTheHandles) {
     }
     for (const int v : sets.attaching) EXPECT_LE((positions(v, 2) - low) / (high - low), t + 1e-12);
   }
+}
+
+
+// Back handles on a unit square held at four corners: every handle moves back by 0.2 (the corners'
+// movement), so those 0.1 in front of the plane are sent 0.1 behind it; vertex 5 touches handle 4
+// and is seen by the viewer, vertex 8 touches 5 and handle 7, vertex 6 touches nothing.
+TEST(StageConstraints, WhatTouchesASeenVertexIsNotSentBehindThePlane) {
+  Vertices positions(9, 3);
+  positions << 0, 0, 0.2, 1, 0, 0.2, 0, 1, 0.2, 1, 1, 0.2,  // attaching points
+      0.5, 0.5, 0.1,                                         // 4: back handle
+      0.5, 0.5, 0.1,                                         // 5: seen, touching 4
+      0.3, 0.6, 0.1,                                         // 6: back handle
+      0.7, 0.4, 0.1,                                         // 7: back handle
+      0.7, 0.4, 0.1;                                         // 8: touching 7 and 5
+  HandleSets handles;
+  handles.attaching = {0, 1, 2, 3};
+  handles.back = {4, 6, 7};
+  SurfaceFacts facts;
+  facts.pieces = {std::vector<int>(9, 0), 1};
+  facts.input_parts = facts.pieces;
+  facts.on_input_face.assign(9, true);
+  Visibility visibility{std::vector<std::uint8_t>(9, 1), std::vector<std::uint8_t>(9, 0)};
+  visibility.from_back[5] = 0, visibility.from_front[5] = 1;
+  const auto target_of = [](const Constraints& constraints, int v) {
+    const auto at = std::lower_bound(constraints.vertices.begin(), constraints.vertices.end(), v);
+    EXPECT_TRUE(at != constraints.vertices.end() && *at == v) << v;
+    return constraints.depths[at - constraints.vertices.begin()];
+  };
+  const Constraints apart = handle_constraints(positions, handles, facts, {}, std::nullopt, visibility, Method::Paper);
+  for (const int v : handles.back) EXPECT_NEAR(target_of(apart, v), -0.1, 1e-12) << v;
+  const Constraints touching =
+      handle_constraints(positions, handles, facts, {{4, 5}, {5, 4}, {5, 8}, {7, 8}}, std::nullopt, visibility, Method::Paper);
+  EXPECT_EQ(target_of(touching, 4), 0.0);
+  EXPECT_EQ(target_of(touching, 7), 0.0);  // through vertex 8
+  EXPECT_NEAR(target_of(touching, 6), -0.1, 1e-12);
+  for (const int v : handles.attaching) EXPECT_EQ(target_of(touching, v), 0.0);
 }
 
 }  // namespace

@@ -189,8 +189,9 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
 
 // The hard-surface glTF samples (views in tests/data/shared_views.json): CAD and game assets of
 // many touching parts, seams split, non-manifold edges, needles. What holds on them today; the
-// many-part goals (touching parts within the joining distance, 0.995 of what the viewer saw kept)
-// they do not all meet yet: ToyCar's parts end 24 ε apart at α = 0.7, AntiqueCamera keeps 0.961.
+// many-part goal of 0.995 of what the viewer saw kept they do not all meet yet (AntiqueCamera keeps
+// 0.961), and at α = 0.7 one pair of ToyCar's, a back handle and its neighbour across the contact,
+// ends 2.2 ε apart.
 class SharedHardSurface : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
@@ -209,7 +210,8 @@ TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
     for (const int v : relief.handles.attaching) EXPECT_LE(std::abs(relief.vertices(v, 2)), 1e-6 * diagonal);
     EXPECT_LE(relief.quality.front_cut, 1e-3);
     EXPECT_GE(relief.quality.front_visible_kept, 0.95);
-    EXPECT_LE(relief.quality.spikes, 2);
+    EXPECT_EQ(relief.quality.spikes, 0);
+    EXPECT_LE(relief.quality.connection_stretch, GetParam() == "ToyCar.obj" && alpha == 0.7 ? 2.5 : stretch_tolerance);
   }
 }
 

@@ -244,17 +244,18 @@ std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces
   return visible;
 }
 
-Cover highest_cover(const Vertices& positions, const Faces& faces) {
+Cover highest_cover(const Vertices& positions, const Faces& faces, const std::vector<std::uint8_t>& asked) {
   const Eigen::Index n = positions.rows();
   Cover cover{Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), std::vector<int>(n, -1)};
   if (n == 0 || faces.rows() == 0) return cover;
   const FaceCells cells(positions, faces);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index v = 0; v < n; ++v)
-    cells.over(v, [&](double covering, int f) {
-      if (covering > cover.height[v]) cover.height[v] = covering, cover.face[v] = f;
-      return true;
-    });
+    if (asked[v])
+      cells.over(v, [&](double covering, int f) {
+        if (covering > cover.height[v]) cover.height[v] = covering, cover.face[v] = f;
+        return true;
+      });
   return cover;
 }
 

@@ -49,13 +49,14 @@ std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Face
 std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
                                           Facing facing);
 
-// Per vertex, the highest depth at its x–y position of a face not incident to it (−∞ where no
-// face is over it) and that face (−1): what hides it from the front, and by how much.
+// Per vertex of `asked` (a flag per vertex), the highest depth at its x–y position of a face not
+// incident to it (−∞ where no face is over it, and for every vertex not asked) and that face (−1):
+// what hides it from the front, and by how much.
 struct Cover {
   Eigen::VectorXd height;
   std::vector<int> face;
 };
-Cover highest_cover(const Vertices& positions, const Faces& faces);
+Cover highest_cover(const Vertices& positions, const Faces& faces, const std::vector<std::uint8_t>& asked);
 
 // Barycentric coordinates of (x, y) in face `f`'s x–y projection (may lie outside [0, 1]).
 Eigen::Vector3d barycentric_xy(const Vertices& positions, const Faces& faces, int f, double x,

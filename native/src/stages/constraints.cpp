@@ -45,6 +45,19 @@ void lift_clusters(std::vector<std::pair<int, double>>& targets, const std::vect
     if (slot[targets[k].first] >= 0) targets[k].second += lift[clusters.root(static_cast<int>(k))];
 }
 
+// Per vertex: whether it touches what the viewer sees, through the connection pairs (transitively:
+// a cluster of touching vertices with one seen from the front).
+std::vector<bool> touching_seen(const std::vector<std::pair<int, int>>& pairs, const std::vector<std::uint8_t>& front_visible) {
+  const int n = static_cast<int>(front_visible.size());
+  DisjointSets clusters(n);
+  for (const auto& [v, w] : pairs) clusters.join(v, w);
+  std::vector<bool> seen_cluster(static_cast<size_t>(n), false), touching(static_cast<size_t>(n), false);
+  for (int v = 0; v < n; ++v)
+    if (front_visible[v]) seen_cluster[clusters.root(v)] = true;
+  for (int v = 0; v < n; ++v) touching[v] = seen_cluster[clusters.root(v)];
+  return touching;
+}
+
 }  // namespace
 
 Constraints handle_constraints(const Vertices& compressed, const HandleSets& handles, const SurfaceFacts& facts,
@@ -97,8 +110,11 @@ Constraints handle_constraints(const Vertices& compressed, const HandleSets& han
       targets.emplace_back(static_cast<int>(v),
                            facts.on_input_face[v] ? std::max(compressed(v, 2), 0.0) : compressed(v, 2));
   lift_clusters(targets, handles.connection, pairs, visibility, static_cast<int>(compressed.rows()));
+  // Nor what touches a seen vertex: a back handle behind the plane and its seen neighbour across
+  // the contact, held on the plane, would end apart.
+  const std::vector<bool> near_seen = touching_seen(pairs, visibility.from_front);
   for (auto& [v, depth] : targets)
-    if (visibility.from_front[v]) depth = std::max(depth, 0.0);
+    if (near_seen[v]) depth = std::max(depth, 0.0);
 
   std::sort(targets.begin(), targets.end());
   constraints.depths.resize(static_cast<Eigen::Index>(targets.size()));

@@ -3,7 +3,8 @@
 // the attaching points on the plane [paper 3.2], the connection handles' interpolated movements
 // [3.3] (only where linked parts are held by no handle: links keep the rest together), an anchor
 // for each group of parts no handle reaches, and the vertices on no face where the location put
-// them. Nothing the viewer sees is sent behind the plane, not even by a target.
+// them. Nothing the viewer sees is sent behind the plane, not even by a target, nor anything that
+// touches it.
 #include "stages/attach.hpp"
 #include "stages/locate.hpp"
 #include "stages/surface.hpp"
