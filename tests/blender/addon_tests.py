@@ -244,7 +244,7 @@ def _(args):
 def _(args):
     open_sample(args, "suzanne.blend", "Suzanne")
     settings = bpy.context.scene.rilievo
-    settings.alpha, settings.t, settings.beta_auto, settings.beta = 0.3, 0.6, False, 2.5
+    settings.alpha, settings.t_auto, settings.t, settings.beta_auto, settings.beta = 0.3, False, 0.6, False, 2.5
     # As a click runs it (undo on): Blender keeps the operator for its redo panel.
     assert bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True, theta=20.0) == {"FINISHED"}
     used = bpy.context.window_manager.operators[-1]
@@ -253,7 +253,7 @@ def _(args):
     assert abs(used.properties.theta - 20.0) < 1e-6 and not used.properties.beta_auto
     assert abs(used.properties.beta - 2.5) < 1e-6
     params = json.loads(bpy.data.objects["Suzanne_relief"]["rilievo_params"])
-    assert abs(params["beta"] - 2.5) < 1e-6 and abs(params["theta"] - 20.0) < 1e-6
+    assert abs(params["beta"] - 2.5) < 1e-6 and abs(params["theta"] - 20.0) < 1e-6 and abs(params["t"] - 0.6) < 1e-6
     # A script's negative β means auto: the redo panel shows the switch on, the run leaves β to the engine.
     bpy.context.view_layer.objects.active = bpy.data.objects["Suzanne"]
     assert bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True, beta=-1.0) == {"FINISHED"}

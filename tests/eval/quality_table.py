@@ -6,7 +6,8 @@ table with the paper's Table 1 as reference rows, then checks what the method mu
 compress (issue 16: mNA within 0.5 degrees or better, depth at least 0.9 of compress's,
 front_visible_kept at least 0.995, nothing cut, every piece seen from the back attached at four
 points at least, no spike) and the parts kept together. The method runs with the cotangent and
-with the intrinsic Laplacian; the checks are the default's (cotangent). Standard library only.
+with the intrinsic Laplacian, and on models of several parts also at the paper's t = 0.7 (the default
+leaves t to the run); the checks are the default's. Standard library only.
 
     tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out docs/quality.md
 
@@ -26,6 +27,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["paper", "compress", "laplacian", "attach-only"]
 NO_CONNECT = "paper --no-connect"  # multi-part meshes only: the breakage of the paper's Fig. 2(c)
 INTRINSIC = "paper --laplacian intrinsic"  # the intrinsic Delaunay Laplacian in place of the cotangent one
+PAPER_T = "paper --t 0.7"  # multi-part meshes only: the paper's t, which a model of several parts may not keep
 ALPHAS = [0.7, 0.35]
 # The paper's Table 1 (its own model, which we do not have): mNA and normal-map PSNR.
 PAPER_ROWS = [
@@ -40,7 +42,7 @@ GENERATED = {"figure": ([0, 0, -1], "multi_part"), "skeleton": ([0, 0, -1], "mul
 
 
 def methods_for(kind):
-    return METHODS + [INTRINSIC] + ([NO_CONNECT] if kind != "single_part" else [])
+    return METHODS + [INTRINSIC] + ([PAPER_T, NO_CONNECT] if kind != "single_part" else [])
 
 
 def run_one(cli, mesh, view, method, alpha, workdir):
@@ -48,9 +50,10 @@ def run_one(cli, mesh, view, method, alpha, workdir):
     report = os.path.join(workdir, tag + ".json")
     output = os.path.join(workdir, tag + ".ply")
     method_args = (["--method", "paper", "--no-connect"] if method == NO_CONNECT
-                   else ["--method", "paper", "--laplacian", "intrinsic"] if method == INTRINSIC else ["--method", method])
+                   else ["--method", "paper", "--laplacian", "intrinsic"] if method == INTRINSIC
+                   else ["--method", "paper", "--t", "0.7"] if method == PAPER_T else ["--method", method])
     command = [cli, mesh, output, "--quiet", "--report", report, *method_args,
-               "--alpha", str(alpha), "--t", "0.7", "--view", *map(str, view)]
+               "--alpha", str(alpha), "--view", *map(str, view)]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed: {done.stderr.strip()}")

@@ -72,7 +72,8 @@ TEST_F(Cli, WritesReliefAndReportWithProgressPerStage) {
   EXPECT_EQ(report["input"]["vertices"], input.vertices.rows());
   EXPECT_EQ(report["input"]["faces"], input.faces.rows());
   EXPECT_EQ(report["params"]["alpha"], 0.4);
-  EXPECT_EQ(report["params"]["t"], 0.7);
+  EXPECT_TRUE(report["params"]["t"] == 0.7 || report["params"]["t"] == 0.3) << report["params"]["t"];  // 23 parts
+  EXPECT_EQ(report["params"]["t_auto"], true);
   EXPECT_EQ(report["params"]["grid"], 20);
   EXPECT_EQ(report["params"]["groups"], 10);
   EXPECT_EQ(report["quality"]["front_cut"], 0.0);

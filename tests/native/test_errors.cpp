@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <regex>
 #include <vector>
@@ -60,13 +61,23 @@ TEST(Progress, HearsEveryStageStartAndEndInOrder) {
     events.push_back(event);
     return true;
   });
-  ASSERT_EQ(events.size(), 2 * relief.seconds.size());
-  for (size_t k = 0; k < relief.seconds.size(); ++k) {
-    EXPECT_EQ(events[2 * k].stage, relief.seconds[k].stage);
-    EXPECT_FALSE(events[2 * k].seconds.has_value());
-    EXPECT_EQ(events[2 * k + 1].stage, relief.seconds[k].stage);
-    ASSERT_TRUE(events[2 * k + 1].seconds.has_value());
-    EXPECT_EQ(*events[2 * k + 1].seconds, relief.seconds[k].seconds);
+  // The skeleton's parts, t left to the run: the stages after locate run twice (at two t), and
+  // each stage's seconds are its runs' added, in the order the stages first ran.
+  ASSERT_EQ(events.size() % 2, 0u);
+  std::vector<StageTime> heard;
+  for (size_t k = 0; k < events.size(); k += 2) {
+    EXPECT_EQ(events[k].stage, events[k + 1].stage);
+    EXPECT_FALSE(events[k].seconds.has_value());
+    ASSERT_TRUE(events[k + 1].seconds.has_value());
+    const auto same = std::find_if(heard.begin(), heard.end(), [&](const StageTime& t) { return t.stage == events[k].stage; });
+    if (same == heard.end()) heard.push_back({events[k].stage, *events[k + 1].seconds});
+    else same->seconds += *events[k + 1].seconds;
+  }
+  EXPECT_GT(events.size(), 2 * relief.seconds.size());
+  ASSERT_EQ(heard.size(), relief.seconds.size());
+  for (size_t k = 0; k < heard.size(); ++k) {
+    EXPECT_EQ(heard[k].stage, relief.seconds[k].stage);
+    EXPECT_DOUBLE_EQ(heard[k].seconds, relief.seconds[k].seconds);
   }
   EXPECT_EQ(relief.seconds.front().stage, "frame");
   EXPECT_EQ(relief.seconds.back().stage, "quality");

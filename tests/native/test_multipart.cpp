@@ -87,6 +87,36 @@ TEST(MultiPart, WithoutConnectionHandlesPartsComeApart) {
   }
 }
 
+// t left to the run: a model of one part takes the paper's; one of several is made at the paper's
+// and at the stricter threshold and keeps the one nearer the model, as a run given that t makes it
+// (the first of the two must leave nothing behind for the second; the solves' rounding may differ,
+// their kept factorizations do).
+TEST(MultiPart, AnAutomaticThresholdKeepsTheNearerOfTwoRunsAsEachMakesIt) {
+  const Mesh one = shapes::blob(3);
+  const Relief single = make_relief(one, ReliefParams{});
+  EXPECT_EQ(single.t, paper_attach_threshold);
+  ReliefParams paper;
+  paper.attach.t = paper_attach_threshold;
+  EXPECT_EQ(single.vertices, make_relief(one, paper).vertices);
+
+  for (const Mesh& mesh : {shapes::figure(3), shapes::skeleton(3)})
+    for (const double alpha : {0.7, 0.35}) {
+      SCOPED_TRACE(alpha);
+      const Relief chosen = make_relief(mesh, at_alpha(alpha));
+      ReliefParams loose = at_alpha(alpha), strict = at_alpha(alpha);
+      loose.attach.t = paper_attach_threshold;
+      strict.attach.t = strict_attach_threshold;
+      const Relief at_loose = make_relief(mesh, loose), at_strict = make_relief(mesh, strict);
+      const Relief& kept = chosen.t == strict_attach_threshold ? at_strict : at_loose;
+      EXPECT_TRUE(chosen.t == strict_attach_threshold || chosen.t == paper_attach_threshold) << chosen.t;
+      EXPECT_LE((chosen.vertices - kept.vertices).cwiseAbs().maxCoeff(), 1e-6 * testing::bounding_diagonal(kept.vertices));
+      EXPECT_EQ(chosen.handles.attaching, kept.handles.attaching);
+      EXPECT_EQ(chosen.handles.back, kept.handles.back);
+      EXPECT_LE(chosen.quality.mna_deg, at_loose.quality.mna_deg + 1e-6);
+      EXPECT_GE(chosen.quality.front_visible_kept, at_loose.quality.front_visible_kept - 0.005);
+    }
+}
+
 TEST(MultiPart, WeldingKeepsTheFirstVertexOfEachPosition) {
   Mesh mesh;
   mesh.vertices.resize(7, 3);
@@ -171,10 +201,9 @@ TEST_P(SharedMultiPart, TouchingPartsStayTogetherAndNothingIsCut) {
     const double diagonal = testing::bounding_diagonal(joined.vertices);
     for (const int v : joined.handles.attaching) EXPECT_LE(std::abs(joined.vertices(v, 2)), 1e-6 * diagonal);
 
-    // Little the viewer saw is hidden (measured by ray casts): the truck at α = 0.7 keeps 0.9918,
-    // the only one of these below 0.995 (where a pin that would show a vertex again would tear
-    // linked pairs apart); the others 0.997 or more.
-    EXPECT_GE(joined.quality.front_visible_kept, 0.99);
+    // Little the viewer saw is hidden (measured by ray casts): 0.9959 or more on each (the truck at
+    // α = 0.35; at the paper's t, 0.9918 at α = 0.7).
+    EXPECT_GE(joined.quality.front_visible_kept, 0.995);
     params.connect.enabled = false;
     // Parts that share vertices stay welded without connection handles (Suzanne's eyes), so
     // switching them off never helps, and pulls apart whatever only touched.
@@ -190,8 +219,7 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
 // The hard-surface glTF samples (views in tests/data/shared_views.json): CAD and game assets of
 // many touching parts, seams split, non-manifold edges, needles. What holds on them today; the
 // many-part goal of 0.995 of what the viewer saw kept they do not all meet yet (AntiqueCamera keeps
-// 0.961), and at α = 0.7 one pair of ToyCar's, a back handle and its neighbour across the contact,
-// ends 2.2 ε apart.
+// 0.961 at α = 0.7, FlightHelmet 0.975).
 class SharedHardSurface : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
@@ -208,10 +236,10 @@ TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
     EXPECT_GT(relief.input.parts, 1);
     const double diagonal = testing::bounding_diagonal(relief.vertices);
     for (const int v : relief.handles.attaching) EXPECT_LE(std::abs(relief.vertices(v, 2)), 1e-6 * diagonal);
-    EXPECT_LE(relief.quality.front_cut, 1e-3);
+    EXPECT_EQ(relief.quality.front_cut, 0.0);
     EXPECT_GE(relief.quality.front_visible_kept, 0.95);
     EXPECT_EQ(relief.quality.spikes, 0);
-    EXPECT_LE(relief.quality.connection_stretch, GetParam() == "ToyCar.obj" && alpha == 0.7 ? 2.5 : stretch_tolerance);
+    EXPECT_LE(relief.quality.connection_stretch, stretch_tolerance);
   }
 }
 

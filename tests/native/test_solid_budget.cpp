@@ -93,7 +93,7 @@ TEST(SolidBudget, ARunOverTheLimitIsRefusedBeforeAnyWorkWithAResolutionThatFits)
 // Sheets are thin: thickened, their voxels cover both their sides, twice the faces their area
 // alone gives. The estimate learns of them once the volume is made, and refuses there, before the
 // meshing, a solid whose thin parts take it over the limit.
-TEST(SolidBudget, ThinPartsCountTwiceAndCanRefuseTheSolidBeforeItIsMeshed) {
+TEST(SolidBudget, ThinPartsCountAgainAndCanRefuseTheSolidBeforeItIsMeshed) {
   // Louvres: flat slats tilted to the view, apart. A slat is a plane, so the fan that closes its
   // border lies in it too, and so does its relief.
   std::vector<Mesh> slats;

@@ -31,7 +31,11 @@ def heard_stages(run):
 def test_a_first_run_reports_the_stages_its_progress_expects(method):
     vertices, faces = bumps(16)
     starts, _ = heard_stages(lambda progress: _rilievo.make_relief(vertices, faces, method=method, progress=progress))
-    assert starts == core.expected_stages(solves=method != "compress")
+    expected = core.expected_stages(solves=method != "compress")
+    # bumps is two sheets: a model of several parts with t left to the run makes its relief at two
+    # t, the stages after locate twice (the progress counts a repeated stage once).
+    twice = expected[:2] + expected[2:] * 2
+    assert starts == (twice if method == "paper" else expected)
 
 
 def test_a_run_with_given_handles_and_a_resolve_report_theirs():

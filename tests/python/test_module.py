@@ -298,7 +298,8 @@ def test_progress_hears_each_stage_start_and_end_from_a_worker_thread():
     worker.join()
     seconds = result["relief"]["report"]["seconds"]
     stages = [stage for stage, ended, _ in heard if ended is not None]
-    assert sorted(stages) == sorted(key for key in seconds if key != "total")
+    # Each stage's seconds once, those of a stage run twice (two t on a model of parts) added.
+    assert sorted(set(stages)) == sorted(key for key in seconds if key != "total")
     assert stages[0] == "frame" and stages[-1] == "quality"
     assert [stage for stage, ended, _ in heard if ended is None] == stages
     assert {thread for _, _, thread in heard} == {"worker"}

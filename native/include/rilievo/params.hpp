@@ -31,9 +31,14 @@ struct BackHandleParams {
   int grid = 20;            // N of the N×N×N clustering grid in the unit cube
 };
 
-// Stage 3: attaching points [3.2].
+// Stage 3: attaching points [3.2]. The paper's threshold t, and the stricter one a model of several
+// parts also tries when t is left to the run (pipeline.cpp).
+inline constexpr double paper_attach_threshold = 0.7;
+inline constexpr double strict_attach_threshold = 0.3;
 struct AttachParams {
-  double t = 0.7;   // normalized-depth threshold in [0, 1]
+  // Normalized-depth threshold in [0, 1]. Unset: the paper's for a model of one part; for several,
+  // whichever of the two above gives the relief nearer the model.
+  std::optional<double> t;
   int groups = 10;  // m uniform groups along x; the top and bottom of each are kept
   // Every piece seen from the back gets at least this many attaching points: where the paper's
   // criteria find fewer, its back vertices nearest the plane (attach.hpp). 0 = the paper's alone.

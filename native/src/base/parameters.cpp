@@ -145,10 +145,17 @@ std::vector<Parameter> make_table() {
              [](auto& run) -> auto& { return run.relief.enhance.smoothing_iterations; }));
 
   // The handles on the back.
-  add(stored(ranged(described("t", Kind::Number, "t", "Attach below", "t", "handles", "",
-                              "attaching threshold on the back handles' normalized depth: larger attaches more"),
-                    0.0, 1.0),
-             [](auto& run) -> auto& { return run.relief.attach.t; }));
+  {
+    Parameter t = unset_means(ranged(described("t", Kind::Number, "t", "Attach below", "t", "handles", "",
+                                               "attaching threshold on the back handles' normalized depth: larger "
+                                               "attaches more; auto is the paper's 0.7 for a model of one part, and "
+                                               "for several the one of 0.7 and 0.3 whose relief looks more like the "
+                                               "model"),
+                                     0.0, 1.0),
+                              "auto");
+    t.artist_default = paper_attach_threshold;
+    add(stored(t, [](auto& run) -> auto& { return run.relief.attach.t; }));
+  }
   add(stored(ranged(described("theta", Kind::Number, "theta", "Facing within", "θ", "handles", "degrees",
                               "largest angle between a back handle's normal and −z"),
                     0.0, 90.0),

@@ -44,6 +44,11 @@ constexpr double kSecondsPerFace = 3.5e-6, kBaseSeconds = 0.5;
 // The filled front: per sample, its heights, cells and triangulation.
 constexpr double kBytesPerSample = 120.0, kSecondsPerSample = 2e-7;
 
+// A kept solid's faces at a voxel of 1 mm: from its area and from its thin parts' other side.
+double faces_per_unit_resolution(double area_mm2, double thin_area_mm2) {
+  return kFacesPerSquareVoxel * area_mm2 + kThinFacesPerSquareVoxel * thin_area_mm2;
+}
+
 std::string millimetres(double mm) {
   std::ostringstream text;
   text.precision(3);
@@ -58,7 +63,7 @@ SolidEstimate estimate_kept_solid(double area_mm2, double resolution_mm, double 
   estimate.resolution_mm = resolution_mm;
   estimate.area_mm2 = area_mm2;
   estimate.thin_area_mm2 = thin_area_mm2;
-  estimate.faces = (kFacesPerSquareVoxel * area_mm2 + kThinFacesPerSquareVoxel * thin_area_mm2) / (resolution_mm * resolution_mm);
+  estimate.faces = faces_per_unit_resolution(area_mm2, thin_area_mm2) / (resolution_mm * resolution_mm);
   estimate.peak_bytes = kBaseBytes + kBytesPerFace * estimate.faces;
   estimate.seconds = kBaseSeconds + kSecondsPerFace * estimate.faces;
   return estimate;
@@ -84,7 +89,7 @@ double finest_kept_resolution(double area_mm2, double thin_area_mm2, double byte
   if (!(bytes > kBaseBytes)) return 0.0;
   const double faces = (bytes - kBaseBytes) / kBytesPerFace;
   const double resolution =
-      std::ceil(100.0 * std::sqrt((kFacesPerSquareVoxel * area_mm2 + kThinFacesPerSquareVoxel * thin_area_mm2) / faces)) / 100.0;
+      std::ceil(100.0 * std::sqrt(faces_per_unit_resolution(area_mm2, thin_area_mm2) / faces)) / 100.0;
   return resolution <= 10.0 ? std::max(resolution, 0.01) : 0.0;
 }
 

@@ -75,6 +75,8 @@ nlohmann::json report_json(const Relief& relief) {
     if (parameter.scope == ParameterScope::Relief) params[parameter.name] = parameter_json(parameter.get(run));
   params["beta"] = relief.beta;
   params["beta_auto"] = !relief.params.enhance.beta.has_value();
+  params["t"] = relief.t;
+  params["t_auto"] = !relief.params.attach.t.has_value();
   params["epsilon"] = relief.epsilon;
   params["max_guard_rounds"] = relief.params.solve.max_guard_rounds;
 

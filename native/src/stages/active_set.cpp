@@ -147,7 +147,10 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
     best = Iterate{wanted.hidden, result};
     if (result.rounds >= options.max_rounds || wanted.pins.empty()) break;
     std::map<int, double> pinned(result.raised.begin(), result.raised.end());
-    for (const auto& [v, depth] : shifted_with_links(wanted.pins, system, result.depth, locked)) pinned[v] = depth;
+    // A pin never sends what the viewer sees behind the plane: a seen vertex linked to a lowered
+    // one is shifted with it only as far as the plane.
+    for (const auto& [v, depth] : shifted_with_links(wanted.pins, system, result.depth, locked))
+      pinned[v] = front[v] ? std::max(depth, 0.0) : depth;
     result.raised.assign(pinned.begin(), pinned.end());
     ++result.rounds;
   }

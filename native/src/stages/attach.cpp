@@ -16,10 +16,11 @@ HandleSets select_attaching(const Vertices& positions, const std::vector<int>& b
     high = std::max(high, positions(v, 2));
   }
   const double range = high - low;
+  const double t = params.t.value_or(paper_attach_threshold);
   std::vector<int> near_plane;
   for (const int v : back_handles) {
     const double normalized = range > 0.0 ? (positions(v, 2) - low) / range : 0.0;
-    if (normalized <= params.t) near_plane.push_back(v);
+    if (normalized <= t) near_plane.push_back(v);
   }
 
   double x_low = positions(near_plane.front(), 0), x_high = x_low;

@@ -112,7 +112,8 @@ struct ReliefSolver::State {
   void run(const std::optional<HandleSets>& given);
   void prepare();
   void locate_model();
-  void select_handles(const std::optional<HandleSets>& given);
+  void select_handles(const std::optional<HandleSets>& given, double t);
+  void choose_attach_threshold();
   void deform_and_finish(Measure measured);  // what a change of α, β or handles redoes
   void compress_by(double factor);
   void set_targets();
@@ -132,8 +133,60 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   check_memory(estimate_run(mesh.vertices.rows()), params.solve.memory_limit_bytes);
   stage("frame", [&] { prepare(); });
   stage("locate", [&] { locate_model(); });
-  if (solves()) select_handles(given);
+  relief.t = params.attach.t.value_or(paper_attach_threshold);
+  if (solves() && !given && !params.attach.t && prepared.facts.input_parts.count > 1) return choose_attach_threshold();
+  if (solves()) select_handles(given, relief.t);
   deform_and_finish(Measure::Quality);
+}
+
+namespace {
+
+// Each stage's seconds of two runs of the stages, added by name.
+std::vector<StageTime> added_seconds(std::vector<StageTime> first, const std::vector<StageTime>& second) {
+  for (const StageTime& stage : second) {
+    const auto same = std::find_if(first.begin(), first.end(), [&](const StageTime& s) { return s.stage == stage.stage; });
+    if (same != first.end()) same->seconds += stage.seconds;
+    else first.push_back(stage);
+  }
+  return first;
+}
+
+}  // namespace
+
+// The paper's t, tuned on models of one part, makes attaching points of the highest and lowest
+// back handles within 0.7 of the back handles' depth range: on a model of several parts, the back
+// of an element far in front of the plane (a car's roof above a draped cloth, a camera above its
+// tripod) is among them, and the relief presses that element flat onto the plane. So a model of
+// several parts is made at the paper's t and at the stricter one, and keeps whichever looks more
+// like the model (mNA) without hiding or cutting more of what the viewer saw, or pulling touching
+// parts apart.
+void ReliefSolver::State::choose_attach_threshold() {
+  struct Made {
+    Selected selected;
+    Solved solved;
+    Relief relief;
+  };
+  select_handles(std::nullopt, paper_attach_threshold);
+  deform_and_finish(Measure::Quality);
+  const Made paper{selected, solved, relief};
+  relief.seconds.clear();
+  relief.t = strict_attach_threshold;
+  select_handles(std::nullopt, strict_attach_threshold);
+  deform_and_finish(Measure::Quality);
+  const Quality &strict = relief.quality, &loose = paper.relief.quality;
+  // Touching parts may end up to 5 % farther apart than ε (the tests' measure) before it counts.
+  const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
+                                  strict.front_visible_kept >= loose.front_visible_kept - 0.005 &&
+                                  strict.connection_stretch <= std::max(loose.connection_stretch, 1.05);
+  std::vector<StageTime> seconds = added_seconds(paper.relief.seconds, relief.seconds);
+  const double total = relief.total_seconds;
+  if (!stricter_is_nearer) {
+    selected = paper.selected;
+    solved = paper.solved;
+    relief = paper.relief;
+  }
+  relief.seconds = std::move(seconds);
+  relief.total_seconds = total;
 }
 
 void ReliefSolver::State::prepare() {
@@ -193,7 +246,7 @@ const Pairs& ReliefSolver::State::pairs() {
   return *connections.pairs;
 }
 
-void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given) {
+void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given, double t) {
   if (given) {
     stage("handles", [&] {
       selected.handles = surface_handles(*given, prepared.surface, static_cast<int>(mesh.vertices.rows()));
@@ -202,6 +255,7 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
     selected.piece_counts = {};  // the artist's handles: no piece was given attaching points here
     return;
   }
+  compress_by(params.locate.alpha);  // the depth fit of an earlier run may have left another
   const Vertices& compressed = located.location.positions;
   std::vector<int> back_handles;
   stage("back_handles", [&] {
@@ -213,7 +267,9 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
         back_handle_candidates(compressed, normals, curvature, located.location.visibility.from_back, params.back_handles),
         params.back_handles.grid);
   });
-  stage("attach", [&] { selected.handles = select_attaching(compressed, back_handles, params.attach); });
+  AttachParams attach = params.attach;
+  attach.t = t;
+  stage("attach", [&] { selected.handles = select_attaching(compressed, back_handles, attach); });
   stage("connect", [&] {
     // The pairs are found even when they are not used, so the quality report can show what
     // happens to them without connection handles.
@@ -223,7 +279,7 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given)
       // and is seen from the back is attached at a few points at least.
       const Pairs touching = params.connect.enabled ? unique_pairs(paired) : Pairs{};
       const PartLabels pieces = linked_groups(prepared.facts.pieces, touching, std::vector<double>(touching.size(), 1.0));
-      selected.piece_counts = attach_every_piece(compressed, pieces, located.location.visibility, back_handles, params.attach, selected.handles);
+      selected.piece_counts = attach_every_piece(compressed, pieces, located.location.visibility, back_handles, attach, selected.handles);
     }
     if (!params.connect.enabled) return;
     std::set<int> taken(selected.handles.back.begin(), selected.handles.back.end());
@@ -476,7 +532,7 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
   try {
-    if (s.solves()) s.select_handles(handles);
+    if (s.solves()) s.select_handles(handles, s.relief.t);
     s.deform_and_finish(measure);
   } catch (...) {
     rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
