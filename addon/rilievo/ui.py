@@ -22,7 +22,10 @@ class RilievoPanel:
 
 
 def draw_progress(layout, job):
-    """The running job's stage and share: a bar where Blender has one (4.0+), else a label."""
+    """The running job's stage and share: a bar where Blender has one (4.0+), else a label. The
+    events the worker told since the modal operator's last tick are heard first: a redraw between
+    two ticks shows the stage running, not the one before it."""
+    job.hear()
     now = time.monotonic()
     text = "Stopping at the next stage…" if job.stopped_at else job.progress.text(now)
     if hasattr(layout, "progress"):

@@ -90,9 +90,9 @@ def start():
     original_progress = ui.draw_progress
 
     def draw_progress(layout, job):
+        original_progress(layout, job)
         state.setdefault("progress_drawn", []).append(
             (time.monotonic(), "stopping" if job.stopped_at else job.progress.text(time.monotonic())))
-        original_progress(layout, job)
 
     ui.draw_progress = draw_progress
     source = bpy.data.objects["Suzanne"]
