@@ -1,6 +1,11 @@
 # The core: a static library with no Python and no Blender in it, in layers that include only
 # below themselves (src/README.md; tests/docs/check_layers.py keeps it so).
+# The slowest to compile first (OpenVDB's and CGAL's templates, a minute or more each under the
+# sanitizers), so that a parallel build is not left waiting on one of them at its end.
 add_library(rilievo_core STATIC
+  src/print/undercuts.cpp
+  src/stages/targets.cpp
+  src/print/lean_surface.cpp
   src/base/errors.cpp
   src/base/handles_io.cpp
   src/base/parameters.cpp
@@ -39,13 +44,10 @@ add_library(rilievo_core STATIC
   src/stages/parts.cpp
   src/stages/pipeline.cpp
   src/stages/surface.cpp
-  src/stages/targets.cpp
-  src/print/lean_surface.cpp
   src/print/printable.cpp
   src/print/solid_plate.cpp
   src/print/terrain.cpp
   src/print/three_mf.cpp
-  src/print/undercuts.cpp
 )
 target_include_directories(rilievo_core
   PUBLIC include

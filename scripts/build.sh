@@ -9,5 +9,10 @@ jobs=${RILIEVO_JOBS:-$(nproc)}
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 "${launcher[@]}" "$@"
+# Ninja for a new build directory: it compiles a target's sources while the libraries it links are
+# still compiling, where make waits for them (a build directory keeps the generator it was made with).
+generator=()
+[ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)
+
+cmake "${generator[@]}" -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 "${launcher[@]}" "$@"
 cmake --build "$build" -j "$jobs"

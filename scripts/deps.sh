@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config ccache
+  build-essential cmake ninja-build pkg-config ccache
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libpng-dev
   libopenvdb-dev libboost-iostreams-dev libmeshoptimizer-dev lib3mf-dev prusa-slicer admesh

@@ -37,10 +37,11 @@ tools() {
 }
 
 # The compiles of the core are the same for both wheels and for scripts/build.sh's build:
-# ccache makes them once (Makefiles, as build.sh's build, so the command lines match).
+# ccache makes them once (the generator build.sh's build was made with, so the command lines match).
 # The same compiler by the same name too (Debian's Python would otherwise hand CMake its own
 # x86_64-linux-gnu-g++, and ccache would see another compiler).
-export CMAKE_GENERATOR="Unix Makefiles" CMAKE_BUILD_PARALLEL_LEVEL=$jobs CC=${CC:-/usr/bin/cc} CXX=${CXX:-/usr/bin/c++}
+generator=$(sed -n 's/^CMAKE_GENERATOR:INTERNAL=//p' "$build/CMakeCache.txt" 2>/dev/null)
+export CMAKE_GENERATOR="${generator:-Ninja}" CMAKE_BUILD_PARALLEL_LEVEL=$jobs CC=${CC:-/usr/bin/cc} CXX=${CXX:-/usr/bin/c++}
 if command -v ccache >/dev/null; then export CMAKE_CXX_COMPILER_LAUNCHER=ccache; fi
 
 # The manylinux policy counts zlib as the system's, so auditwheel leaves libpng needing the

@@ -8,7 +8,9 @@ build=${RILIEVO_SANITIZE_BUILD_DIR:-$root/build/sanitize}
 jobs=${RILIEVO_JOBS:-$(nproc)}
 
 # -O1 with line tables: enough for the sanitizers' reports, and quicker to build than -O2 -g.
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -gline-tables-only" \
+generator=()
+[ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)  # as scripts/build.sh
+CC=clang CXX=clang++ cmake "${generator[@]}" -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -gline-tables-only" \
   -DRILIEVO_SANITIZE=address,undefined -DRILIEVO_BUILD_FUZZERS=ON -DRILIEVO_BUILD_PYTHON=OFF -DRILIEVO_BUILD_TESTS=ON
 cmake --build "$build" -j "$jobs"
 
@@ -18,9 +20,12 @@ export LSAN_OPTIONS=suppressions=$root/tests/native/lsan_suppressions.txt
 # libomp's idle threads spin after each parallel loop by default, on the cores the sanitized
 # work itself needs; passive threads sleep instead.
 export OMP_WAIT_POLICY=passive
-# The tests on ../shared/meshes (Meshes/*, Shared*) are left to the Release suite: minutes at the
-# sanitizers' pace, through code the generated meshes here and the fuzzers already take.
-(cd "$build" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^(Meshes/|Shared)')
+# Left to the Release suite, being minutes at the sanitizers' pace through code the other tests
+# here and the fuzzers already take: the tests on ../shared/meshes (Meshes/*, Shared*); the thread
+# tests, whose parallel stages every run here takes too (ThreadSanitizer has them, scripts/tsan.sh);
+# and PrusaSlicer slicing the CLI's solids (the CLI writes its solids in SolidBudget too).
+(cd "$build" && ctest --output-on-failure -j "$jobs" --timeout 900 \
+  -E '^(Meshes/|Shared|Threads\.|Solids\.CommandLineWrites3MFAndSTLThatPrusaSlicerSlices$)')
 
 # The verdict must not depend on the machine: no wall-clock budget, only a seed and a run count
 # (the same binary and corpus fuzz the same inputs everywhere), and memory limits that make a

@@ -9,7 +9,9 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RILIEVO_TSAN_BUILD_DIR:-$root/build/tsan}
 jobs=${RILIEVO_JOBS:-$(nproc)}
 
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Tsan -DCMAKE_CXX_FLAGS_TSAN="-O1 -gline-tables-only" \
+generator=()
+[ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)  # as scripts/build.sh
+CC=clang CXX=clang++ cmake "${generator[@]}" -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Tsan -DCMAKE_CXX_FLAGS_TSAN="-O1 -gline-tables-only" \
   -DRILIEVO_SANITIZE=thread -DRILIEVO_BUILD_TESTS=ON -DRILIEVO_BUILD_PYTHON=ON -DPython_EXECUTABLE=/usr/bin/python3 > "$build.configure.log" \
   || { cat "$build.configure.log" >&2; exit 1; }
 cmake --build "$build" -j "$jobs" --target rilievo_tests _rilievo rilievo_tsan_python
@@ -34,6 +36,11 @@ setarch "$(uname -m)" -R true 2>/dev/null && no_aslr=(setarch "$(uname -m)" -R)
 subset='Threads.*:StageCholmod.*:StageSolver.*:Progress.*:Pipeline.ResolveBetaReusesTheFactorization:Pipeline.AFewEditedHandlesUpdateAKeptFactorization'
 subset+=':LeanSurface.TheVoxelsSurfaceComesBackClosedEmbeddedLeanAndWithinTheTolerance:LeanSurface.ItStopsWhenItsStepSaysSo'
 echo "tsan: native tests $subset"
+# (the build has only the files that hold these tests, tests/CMakeLists.txt: each must be found)
+for pattern in ${subset//:/ }; do
+  "$build/tests/rilievo_tests" --gtest_list_tests --gtest_filter="$pattern" | grep -q '^  ' ||
+    { echo "tsan: no test $pattern in the build: tests/CMakeLists.txt's list of files for ThreadSanitizer misses it" >&2; exit 1; }
+done
 "${no_aslr[@]}" "$build/tests/rilievo_tests" --gtest_filter="$subset" --gtest_brief=1
 
 module=$(dirname "$(find "$build/native" -name '_rilievo*.so' | head -n 1)")

@@ -2,6 +2,11 @@ include(GoogleTest)
 
 # Stage tests see the core's internal headers: each stage is tested on its own.
 file(GLOB RILIEVO_NATIVE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/test_*.cpp)
+if(RILIEVO_SANITIZE MATCHES "thread")
+  # scripts/tsan.sh runs only the tests whose code runs on several threads: the files that hold
+  # them are all it builds (it checks that each test it names is there).
+  list(FILTER RILIEVO_NATIVE_TESTS INCLUDE REGEX "/test_(threads|errors|parts_solver|pipeline|lean_surface)\\.cpp$")
+endif()
 
 # Preloaded by the out-of-memory tests: allocations above a size fail as on a smaller machine.
 add_library(rilievo_large_allocations_fail SHARED native/large_allocations_fail.cpp)

@@ -55,7 +55,7 @@ def make_relief(
     alpha: float = ...,
     alpha_sets_depth: bool = ...,
     beta: Optional[float] = ...,
-    t: float = ...,
+    t: Optional[float] = ...,
     theta: float = ...,
     vd: float = ...,
     grid: int = ...,

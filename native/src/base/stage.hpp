@@ -3,6 +3,7 @@
 // and whatever escapes it is named by what it was doing (errors.hpp).
 #include <rilievo/relief.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -39,8 +40,8 @@ class StepClock {
 // A part of a stage as a StepFn of its own: its fractions 0 to 1 are the stage's `from` to `to`.
 StepFn step_range(const StepFn& step, double from, double to);
 
-// Tells `progress` that `stage` starts, runs `work`, appends its wall time to `seconds` and tells
-// `progress` it ended. Throws Cancelled when `progress` returns false at either boundary; what
+// Tells `progress` that `stage` starts, runs `work`, adds its wall time to `seconds` (to the
+// stage's entry where it ran before in the run, else as a new one) and tells `progress` it ended. Throws Cancelled when `progress` returns false at either boundary; what
 // escapes `work` comes out named by the stage (rethrow_named), `needed_bytes` the run's estimate.
 template <typename Work>
 void run_stage(const std::string& stage, const ProgressFn& progress, double needed_bytes,
@@ -53,7 +54,9 @@ void run_stage(const std::string& stage, const ProgressFn& progress, double need
     rethrow_named(stage_activity(stage), needed_bytes);
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-  seconds.push_back({stage, elapsed});
+  const auto same = std::find_if(seconds.begin(), seconds.end(), [&](const StageTime& s) { return s.stage == stage; });
+  if (same != seconds.end()) same->seconds += elapsed;
+  else seconds.push_back({stage, elapsed});
   if (progress && !progress({stage, elapsed, std::nullopt, {}})) throw Cancelled("after " + stage_activity(stage));
 }
 

@@ -139,20 +139,6 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   deform_and_finish(Measure::Quality);
 }
 
-namespace {
-
-// Each stage's seconds of two runs of the stages, added by name.
-std::vector<StageTime> added_seconds(std::vector<StageTime> first, const std::vector<StageTime>& second) {
-  for (const StageTime& stage : second) {
-    const auto same = std::find_if(first.begin(), first.end(), [&](const StageTime& s) { return s.stage == stage.stage; });
-    if (same != first.end()) same->seconds += stage.seconds;
-    else first.push_back(stage);
-  }
-  return first;
-}
-
-}  // namespace
-
 // The paper's t, tuned on models of one part, makes attaching points of the highest and lowest
 // back handles within 0.7 of the back handles' depth range: on a model of several parts, the back
 // of an element far in front of the plane (a car's roof above a draped cloth, a camera above its
@@ -168,8 +154,7 @@ void ReliefSolver::State::choose_attach_threshold() {
   };
   select_handles(std::nullopt, paper_attach_threshold);
   deform_and_finish(Measure::Quality);
-  const Made paper{selected, solved, relief};
-  relief.seconds.clear();
+  Made paper{selected, solved, relief};
   relief.t = strict_attach_threshold;
   select_handles(std::nullopt, strict_attach_threshold);
   deform_and_finish(Measure::Quality);
@@ -178,12 +163,12 @@ void ReliefSolver::State::choose_attach_threshold() {
   const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
                                   strict.front_visible_kept >= loose.front_visible_kept - 0.005 &&
                                   strict.connection_stretch <= std::max(loose.connection_stretch, 1.05);
-  std::vector<StageTime> seconds = added_seconds(paper.relief.seconds, relief.seconds);
+  std::vector<StageTime> seconds = relief.seconds;  // both runs' stages, added by run_stage
   const double total = relief.total_seconds;
   if (!stricter_is_nearer) {
-    selected = paper.selected;
-    solved = paper.solved;
-    relief = paper.relief;
+    selected = std::move(paper.selected);
+    solved = std::move(paper.solved);
+    relief = std::move(paper.relief);
   }
   relief.seconds = std::move(seconds);
   relief.total_seconds = total;
