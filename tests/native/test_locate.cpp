@@ -282,7 +282,7 @@ Mesh two_layers(double upper_z) {
   return mesh;
 }
 
-TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesAndRaiseTheRest) {
+TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesOrIsFarAboveAndRaiseTheRest) {
   const Mesh mesh = two_layers(0.1);
   // Vertex 0 was seen; the upper face, seen by nobody, now covers it by 0.1: it goes down.
   std::vector<std::uint8_t> seen = {1, 1, 1, 0, 0, 0};
@@ -299,8 +299,16 @@ TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesAndRaiseTheRest) {
   std::map<int, double> at(pins.pins.begin(), pins.pins.end());
   for (int v = 0; v < 3; ++v) EXPECT_NEAR(at.at(v), 0.1 + 1e-3, 1e-12) << v;
   for (int v = 3; v < 6; ++v) EXPECT_NEAR(at.at(v), 0.1, 1e-12) << v;
-  // Not by more than allowed, and not a vertex that is fixed.
-  EXPECT_TRUE(depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05).pins.empty());
+  // Not raised by more than allowed: too far below the seen face, the face goes down instead,
+  // unless it touches another part.
+  pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05);
+  ASSERT_EQ(pins.pins.size(), 3u);
+  for (const auto& [v, depth] : pins.pins) {
+    EXPECT_GE(v, 3);
+    EXPECT_NEAR(depth, 0.1 - 0.1 - 1e-3, 1e-12);
+  }
+  EXPECT_TRUE(depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05, {4}).pins.empty());
+  // A vertex that is fixed is not pinned.
   EXPECT_EQ(depth_order_pins(mesh.vertices, mesh.faces, seen, {0, 1, 2}, 1e-5, 1e-3, 1.0).pins.size(), 0u);
   // Within the tolerance nothing is hidden.
   EXPECT_EQ(depth_order_pins(two_layers(5e-6).vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0).hidden, 0);

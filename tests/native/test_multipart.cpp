@@ -218,8 +218,8 @@ INSTANTIATE_TEST_SUITE_P(Meshes, SharedMultiPart,
 
 // The hard-surface glTF samples (views in tests/data/shared_views.json): CAD and game assets of
 // many touching parts, seams split, non-manifold edges, needles. What holds on them today; the
-// many-part goal of 0.995 of what the viewer saw kept they do not all meet yet (AntiqueCamera keeps
-// 0.961 at α = 0.7, FlightHelmet 0.975).
+// many-part goal of 0.995 of what the viewer saw kept all but AntiqueCamera meet (it keeps 0.961
+// at α = 0.7: seen surfaces of touching parts whose order the solve swapped).
 class SharedHardSurface : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
@@ -237,7 +237,7 @@ TEST_P(SharedHardSurface, ItsReliefIsAttachedWholeAndCutsAlmostNothing) {
     const double diagonal = testing::bounding_diagonal(relief.vertices);
     for (const int v : relief.handles.attaching) EXPECT_LE(std::abs(relief.vertices(v, 2)), 1e-6 * diagonal);
     EXPECT_EQ(relief.quality.front_cut, 0.0);
-    EXPECT_GE(relief.quality.front_visible_kept, 0.95);
+    EXPECT_GE(relief.quality.front_visible_kept, GetParam() == "AntiqueCamera.obj" ? 0.95 : 0.995);
     EXPECT_EQ(relief.quality.spikes, 0);
     EXPECT_LE(relief.quality.connection_stretch, stretch_tolerance);
   }

@@ -121,7 +121,16 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
           !std::binary_search(result.fixed.begin(), result.fixed.end(), static_cast<int>(v)))
         cut.push_back(static_cast<int>(v));
     if (!cut.empty()) {
-      if (result.rounds >= options.max_rounds) break;
+      if (result.rounds >= options.max_rounds) {
+        // Out of rounds with something cut (a depth-order pin's neighbours pulled behind the
+        // plane): the best of the depth-order rounds, each of which had nothing cut, if there is one.
+        if (best) {
+          const int rounds = result.rounds;
+          result = std::move(best->attachment);
+          result.rounds = rounds;
+        }
+        break;
+      }
       result.guards.insert(result.guards.end(), cut.begin(), cut.end());
       result.guards = sorted_unique(std::move(result.guards));
       ++result.rounds;
@@ -136,7 +145,7 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
     current.col(2) = result.depth;
     const std::vector<int> locked = locked_vertices(constraints, order.connection, result.guards);
     const DepthOrderPins wanted = depth_order_pins(current, order.faces, order.seen, locked, ray_offset,
-                                                   0.5 * ray_offset, order.mean_edge);
+                                                   0.5 * ray_offset, order.mean_edge, order.connection);
     if (wanted.hidden == 0) break;
     if (best && wanted.hidden >= best->hidden) {
       const int rounds = result.rounds;

@@ -31,7 +31,8 @@ Visibility compute_visibility(const Vertices& positions, const Faces& faces, int
 }
 
 DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
-                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise) {
+                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
+                                const std::vector<int>& linked) {
   DepthOrderPins result;
   const Cover cover = highest_cover(relief, faces, seen);  // only what the viewer saw may not be hidden
   const auto is_fixed = [&](int v) { return std::binary_search(fixed.begin(), fixed.end(), v); };
@@ -41,8 +42,16 @@ DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, cons
     if (!seen[v] || !(gap > tolerance)) continue;
     ++result.hidden;
     const int f = cover.face[v];
-    bool lowerable = true;
-    for (int k = 0; k < 3; ++k) lowerable = lowerable && !seen[faces(f, k)] && !is_fixed(faces(f, k));
+    bool unseen = true, movable = true, unlinked = true;
+    for (int k = 0; k < 3; ++k) {
+      const int c = faces(f, k);
+      unseen = unseen && !seen[c];
+      movable = movable && !is_fixed(c);
+      unlinked = unlinked && !std::binary_search(linked.begin(), linked.end(), c);
+    }
+    // A seen face too far in front for a raise (two seen surfaces of interpenetrating parts that
+    // the solve put in the other order) goes down all the same, unless it touches another part.
+    const bool lowerable = movable && (unseen || (gap > largest_raise && unlinked));
     if (lowerable) {
       for (int k = 0; k < 3; ++k) {
         const int c = faces(f, k);

@@ -43,14 +43,17 @@ std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& f
 // what is seen keeps its shape); where a corner of it is seen, the vertex is raised to `margin`
 // above it instead, by at most `largest_raise` (a surface far in front is not met by a spike),
 // and the face's corners are pinned where they are (or they would rise with the vertex, often
-// their neighbour). Vertices in `fixed` (ascending) are not pinned again; a vertex asked for
+// their neighbour). A seen face that covers it by more than that is lowered too, unless a corner
+// of it is in `linked` (ascending: vertices paired with another part, whose contact a lowering
+// would pull apart). Vertices in `fixed` (ascending) are not pinned again; a vertex asked for
 // twice takes the lower depth (or, raised, the higher).
 struct DepthOrderPins {
   std::vector<std::pair<int, double>> pins;  // ascending by vertex
   int hidden = 0;                            // vertices of `seen` the relief hides
 };
 DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
-                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise);
+                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
+                                const std::vector<int>& linked = {});
 
 // `positions` are in the normalized frame. The reference point is the front vertex (not a back
 // vertex) of least depth; when every vertex is a back vertex, the deepest vertex overall.
