@@ -41,8 +41,9 @@ class StepClock {
 StepFn step_range(const StepFn& step, double from, double to);
 
 // Tells `progress` that `stage` starts, runs `work`, adds its wall time to `seconds` (to the
-// stage's entry where it ran before in the run, else as a new one) and tells `progress` it ended. Throws Cancelled when `progress` returns false at either boundary; what
-// escapes `work` comes out named by the stage (rethrow_named), `needed_bytes` the run's estimate.
+// stage's entry where it ran before in the run, else as a new one) and tells `progress` it ended.
+// Throws Cancelled when `progress` returns false at either boundary; what escapes `work` comes out
+// named by the stage (rethrow_named), `needed_bytes` the run's estimate.
 template <typename Work>
 void run_stage(const std::string& stage, const ProgressFn& progress, double needed_bytes,
                std::vector<StageTime>& seconds, Work&& work) {

@@ -114,6 +114,11 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
     Attachment attachment;
   };
   std::optional<Iterate> best;  // of the depth-order rounds: the one that hides the fewest
+  const auto back_to_best = [&] {  // its depths, pins and guards, with the rounds all counted
+    const int rounds = result.rounds;
+    result = std::move(best->attachment);
+    result.rounds = rounds;
+  };
   for (;; solve_pinned(result)) {
     std::vector<int> cut;
     for (Eigen::Index v = 0; v < result.depth.size(); ++v)
@@ -124,11 +129,7 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
       if (result.rounds >= options.max_rounds) {
         // Out of rounds with something cut (a depth-order pin's neighbours pulled behind the
         // plane): the best of the depth-order rounds, each of which had nothing cut, if there is one.
-        if (best) {
-          const int rounds = result.rounds;
-          result = std::move(best->attachment);
-          result.rounds = rounds;
-        }
+        if (best) back_to_best();
         break;
       }
       result.guards.insert(result.guards.end(), cut.begin(), cut.end());
@@ -148,9 +149,7 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
                                                    0.5 * ray_offset, order.mean_edge, order.connection);
     if (wanted.hidden == 0) break;
     if (best && wanted.hidden >= best->hidden) {
-      const int rounds = result.rounds;
-      result = std::move(best->attachment);
-      result.rounds = rounds;
+      back_to_best();
       break;
     }
     best = Iterate{wanted.hidden, result};
