@@ -127,10 +127,24 @@ namespace {
 // Grids of cells over the x–y bounding box, the finest with about one cell per face, each next
 // one four times coarser: a face is listed in the first grid where its x–y box touches at most
 // 4×4 cells, and a point tests the faces of its own cell in each grid. No face is listed more
-// than 16 times, however large, and no face over a point is missed.
+// than 16 times, however large, and no face over a point is missed. Each cell lists its faces
+// nearest the viewer first, so a query that knows how near a face must be to matter stops at the
+// first one that is not: on a model of many stacked parts, a seen vertex tests the few faces
+// around it rather than every one beneath.
 class FaceCells {
  public:
-  FaceCells(const Vertices& positions, const Faces& faces) : positions_(positions), faces_(faces) {
+  FaceCells(const Vertices& positions, const Faces& faces, Facing facing)
+      : positions_(positions), faces_(faces), toward_viewer_(facing == Facing::Front ? 1.0 : -1.0) {
+    nearest_.resize(faces.rows());
+    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+      double top = -std::numeric_limits<double>::infinity(), bottom = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        const double s = toward_viewer_ * positions(faces(f, k), 2);
+        top = std::max(top, s), bottom = std::min(bottom, s);
+      }
+      // The barycentric slack lets a covering point pass its face's nearest corner by that much.
+      nearest_[f] = top + 4e-9 * (top - bottom);
+    }
     lo_ = positions.leftCols<2>().colwise().minCoeff();
     const Eigen::Vector2d hi = positions.leftCols<2>().colwise().maxCoeff();
     extent_ = (hi - lo_).cwiseMax(1e-12);
@@ -173,18 +187,27 @@ class FaceCells {
         for (int i = placed[f][1]; i <= placed[f][2]; ++i)
           g.listed[filled[placed[f][0]][static_cast<size_t>(j) * g.width + i]++] = static_cast<int>(f);
     }
+    for (Grid& g : grids_)
+      for (size_t c = 0; c + 1 < g.start.size(); ++c)
+        std::sort(g.listed.begin() + g.start[c], g.listed.begin() + g.start[c + 1],
+                  [&](int a, int b) { return nearest_[a] > nearest_[b] || (nearest_[a] == nearest_[b] && a < b); });
   }
 
-  // Calls visit(z, face) with the depth at vertex v's x–y position of every face over it that is not
-  // incident to it, until visit returns false.
-  template <typename Visit>
-  void over(Eigen::Index v, Visit&& visit) const {
+  // Heights are measured towards the viewer: z from the front, −z from the back.
+  double toward_viewer(double z) const { return toward_viewer_ * z; }
+
+  // Calls visit(h, face) with the height towards the viewer at vertex v's x–y position of every
+  // face over it that is not incident to it and may reach floor() (asked before each face,
+  // so it may rise as faces are visited), until visit returns false.
+  template <typename Floor, typename Visit>
+  void over(Eigen::Index v, Floor&& floor, Visit&& visit) const {
     constexpr double inside = -1e-9;  // barycentric slack: a vertex on a face's edge is covered
     const double x = positions_(v, 0), y = positions_(v, 1);
     for (const Grid& g : grids_) {
       const size_t cell = static_cast<size_t>(row(g, y)) * g.width + column(g, x);
       for (int k = g.start[cell]; k < g.start[cell + 1]; ++k) {
         const int f = g.listed[k];
+        if (nearest_[f] < floor()) break;
         if (faces_(f, 0) == v || faces_(f, 1) == v || faces_(f, 2) == v) continue;
         const Eigen::Vector2d a = positions_.row(faces_(f, 0)).head<2>(), b = positions_.row(faces_(f, 1)).head<2>(),
                               c = positions_.row(faces_(f, 2)).head<2>();
@@ -194,8 +217,8 @@ class FaceCells {
         const double wc = ((b - a).x() * (y - a.y()) - (b - a).y() * (x - a.x())) / twice;
         const double wa = 1.0 - wb - wc;
         if (wa < inside || wb < inside || wc < inside) continue;
-        if (!visit(wa * positions_(faces_(f, 0), 2) + wb * positions_(faces_(f, 1), 2) + wc * positions_(faces_(f, 2), 2), f))
-          return;
+        const double z = wa * positions_(faces_(f, 0), 2) + wb * positions_(faces_(f, 1), 2) + wc * positions_(faces_(f, 2), 2);
+        if (!visit(toward_viewer_ * z, f)) return;
       }
     }
   }
@@ -213,6 +236,8 @@ class FaceCells {
 
   const Vertices& positions_;
   const Faces& faces_;
+  double toward_viewer_;
+  std::vector<double> nearest_;  // per face: the most any point of it reaches towards the viewer
   Eigen::Vector2d lo_, extent_;
   std::vector<Grid> grids_;
 };
@@ -231,15 +256,17 @@ std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces
   const Eigen::Index n = positions.rows();
   std::vector<std::uint8_t> visible = on_a_face(n, faces);
   if (n == 0 || faces.rows() == 0) return visible;
-  const FaceCells cells(positions, faces);
+  const FaceCells cells(positions, faces, facing);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index v = 0; v < n; ++v) {
     if (!visible[v]) continue;
-    const double z = positions(v, 2);
-    cells.over(v, [&](double covering, int) {
-      if ((facing == Facing::Front ? covering - z : z - covering) > tolerance) visible[v] = 0;
-      return visible[v] != 0;
-    });
+    const double hidden_above = cells.toward_viewer(positions(v, 2)) + tolerance;
+    cells.over(
+        v, [&] { return hidden_above; },
+        [&](double covering, int) {
+          if (covering > hidden_above) visible[v] = 0;
+          return visible[v] != 0;
+        });
   }
   return visible;
 }
@@ -248,14 +275,19 @@ Cover highest_cover(const Vertices& positions, const Faces& faces, const std::ve
   const Eigen::Index n = positions.rows();
   Cover cover{Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), std::vector<int>(n, -1)};
   if (n == 0 || faces.rows() == 0) return cover;
-  const FaceCells cells(positions, faces);
+  const FaceCells cells(positions, faces, Facing::Front);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index v = 0; v < n; ++v)
     if (asked[v])
-      cells.over(v, [&](double covering, int f) {
-        if (covering > cover.height[v]) cover.height[v] = covering, cover.face[v] = f;
-        return true;
-      });
+      cells.over(
+          v, [&] { return cover.height[v]; },
+          [&](double covering, int f) {
+            // Of faces at the same height (two sharing the edge over it), the one of lower index,
+            // whichever grid lists it.
+            if (covering > cover.height[v] || (covering == cover.height[v] && f < cover.face[v]))
+              cover.height[v] = covering, cover.face[v] = f;
+            return true;
+          });
   return cover;
 }
 

@@ -157,21 +157,25 @@ void ReliefSolver::State::choose_attach_threshold() {
   Made paper{selected, solved, relief};
   relief.t = strict_attach_threshold;
   select_handles(std::nullopt, strict_attach_threshold);
-  deform_and_finish(Measure::Quality);
-  const Quality &strict = relief.quality, &loose = paper.relief.quality;
-  // Touching parts may end up to 5 % farther apart than ε (the tests' measure) before it counts.
-  const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
-                                  strict.front_visible_kept >= loose.front_visible_kept - 0.005 &&
-                                  strict.connection_stretch <= std::max(loose.connection_stretch, 1.05);
-  std::vector<StageTime> seconds = relief.seconds;  // both runs' stages, added by run_stage
-  const double total = relief.total_seconds;
-  if (!stricter_is_nearer) {
-    selected = std::move(paper.selected);
-    solved = std::move(paper.solved);
-    relief = std::move(paper.relief);
+  const HandleSets &strict_handles = selected.handles, &paper_handles = paper.selected.handles;
+  // The same handles make the same relief, and of two equal ones the comparison keeps the paper's.
+  const bool same_handles = strict_handles.back == paper_handles.back && strict_handles.attaching == paper_handles.attaching &&
+                            strict_handles.connection == paper_handles.connection;
+  if (!same_handles) {
+    deform_and_finish(Measure::Quality);
+    const Quality &strict = relief.quality, &loose = paper.relief.quality;
+    // Touching parts may end up to 5 % farther apart than ε (the tests' measure) before it counts.
+    const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
+                                    strict.front_visible_kept >= loose.front_visible_kept - 0.005 &&
+                                    strict.connection_stretch <= std::max(loose.connection_stretch, 1.05);
+    if (stricter_is_nearer) return;
   }
+  std::vector<StageTime> seconds = std::move(relief.seconds);  // both runs' stages, added by run_stage
+  selected = std::move(paper.selected);
+  solved = std::move(paper.solved);
+  relief = std::move(paper.relief);
   relief.seconds = std::move(seconds);
-  relief.total_seconds = total;
+  relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
 
 void ReliefSolver::State::prepare() {
