@@ -33,6 +33,7 @@ add_library(rilievo_core STATIC
   src/measure/quality.cpp
   src/measure/report.cpp
   src/stages/active_set.cpp
+  src/stages/ams.cpp
   src/stages/attach.cpp
   src/stages/attachment_system.cpp
   src/stages/back_handles.cpp

@@ -112,6 +112,7 @@ STAGES = {
     "enhance": ("Enhancing detail", 2.0),
     "solve": ("Solving", 72.0),
     "depth_fit": ("Fitting the depth", 8.0),
+    "ams": ("Fitting the normals", 80.0),
     "quality": ("Measuring quality", 2.0),
     "plate": ("Building the solid", 5.0),
 }
@@ -119,12 +120,14 @@ SELECTING = ("back_handles", "attach", "connect")
 SOLVING = ("targets", "enhance", "solve")
 
 
-def expected_stages(first_run=True, handles_given=False, solves=True, printing=False, fits_depth=True):
+def expected_stages(first_run=True, handles_given=False, method="paper", printing=False, fits_depth=True):
     """The stages a run will report, in order: a first run prepares the surface; handles are
-    selected unless given; the compress baseline solves nothing; a solve fits the depth to α
-    unless α only compresses (alpha_sets_depth off)."""
+    selected unless given; the compress baseline solves nothing and the ams one fits the normals
+    in one stage; a solve fits the depth to α unless α only compresses (alpha_sets_depth off)."""
     stages = ["frame", "locate"] if first_run else []
-    if solves:
+    if method == "ams":
+        stages.append("ams")
+    elif method != "compress":
         stages += ["handles"] if handles_given else list(SELECTING)
         stages += list(SOLVING)
         if fits_depth:

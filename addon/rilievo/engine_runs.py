@@ -54,7 +54,7 @@ class Request:
     def stages(self):
         """The stages this run will report, for its progress."""
         return core.expected_stages(first_run=self.solver is None, handles_given=self.handles is not None,
-                                    solves=self.params.get("method") != "compress",
+                                    method=self.params.get("method", "paper"),
                                     fits_depth=self.params.get("alpha_sets_depth", True))
 
     def estimate(self):
@@ -106,7 +106,7 @@ class PrintRequest(Request):
                                **self.print_params)["estimate"]
 
     def stages(self):
-        return core.expected_stages(solves=self.params.get("method") != "compress", printing=True,
+        return core.expected_stages(method=self.params.get("method", "paper"), printing=True,
                                     fits_depth=self.params.get("alpha_sets_depth", True))
 
 

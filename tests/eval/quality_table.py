@@ -5,7 +5,8 @@ Drives the rilievo CLI (one process per run, reports read back as JSON) and writ
 table with the paper's Table 1 as reference rows, then checks what the method must show against
 compress (issue 16: mNA within 0.5 degrees or better, depth at least 0.9 of compress's,
 front_visible_kept at least 0.995, nothing cut, every piece seen from the back attached at four
-points at least, no spike) and the parts kept together. The method runs with the cotangent and
+points at least, no spike) and the parts kept together, and counts how it does against ams
+(appearance-mimicking surfaces at the same height, issue 26). The method runs with the cotangent and
 with the intrinsic Laplacian, and on models of several parts also at the paper's t = 0.7 (the default
 leaves t to the run); the checks are the default's. Standard library only.
 
@@ -24,7 +25,7 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-METHODS = ["paper", "compress", "laplacian", "attach-only"]
+METHODS = ["paper", "compress", "laplacian", "attach-only", "ams"]
 NO_CONNECT = "paper --no-connect"  # multi-part meshes only: the breakage of the paper's Fig. 2(c)
 INTRINSIC = "paper --laplacian intrinsic"  # the intrinsic Delaunay Laplacian in place of the cotangent one
 PAPER_T = "paper --t 0.7"  # multi-part meshes only: the paper's t, which a model of several parts may not keep
@@ -98,7 +99,8 @@ def table(meshes, results):
 def checks(meshes, results):
     """What the method must show against compress (issue 16); returns (passed, failed, summary)."""
     passed, failed = [], []
-    tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "spikes": 0, "runs": 0}
+    tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "spikes": 0, "runs": 0,
+             "ams_mna": 0, "ams_kept": 0}
 
     def check(ok, text):
         (passed if ok else failed).append(("ok    " if ok else "LOSES ") + text)
@@ -113,6 +115,10 @@ def checks(meshes, results):
             depth = q["depth_ratio"] / compress["depth_ratio"] if compress["depth_ratio"] > 0 else 0.0
             parts = paper["parts"]
             tally["runs"] += 1
+            # Against appearance-mimicking surfaces at the same height (issue 26): counted, not checked.
+            ams = results[(name, "ams", a)]["quality"]
+            tally["ams_mna"] += q["mna_deg"] <= ams["mna_deg"] + 0.5
+            tally["ams_kept"] += ams["front_visible_kept"] >= 0.995
             tally["mna"] += check(gap <= 0.5, f"{name} α={a}: mNA {q['mna_deg']:.2f} within 0.5° of compress "
                                               f"{compress['mna_deg']:.2f} or better ({gap:+.2f}°)")
             tally["depth"] += check(depth >= 0.9, f"{name} α={a}: depth {depth:.3f} of compress's (at least 0.9)")
@@ -134,7 +140,9 @@ def checks(meshes, results):
                f"compress or better {tally['mna']} ({100 * tally['mna'] / n:.0f} %); depth at least 0.9 of "
                f"compress's {tally['depth']}; front_visible_kept ≥ 0.995 {tally['kept']}; front cut 0 "
                f"{tally['cut']}; every piece seen from the back with ≥ 4 attaching points {tally['attached']}; "
-               f"no spike {tally['spikes']}.")
+               f"no spike {tally['spikes']}. Against ams at the same height: the method's mNA within 0.5° of "
+               f"ams's or better {tally['ams_mna']} ({100 * tally['ams_mna'] / n:.0f} %); ams keeps ≥ 0.995 of "
+               f"what the viewer saw on {tally['ams_kept']}.")
     return passed, failed, summary
 
 

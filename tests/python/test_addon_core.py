@@ -27,15 +27,16 @@ def heard_stages(run):
     return starts, events
 
 
-@pytest.mark.parametrize("method", ["paper", "compress"])
+@pytest.mark.parametrize("method", ["paper", "compress", "ams"])
 def test_a_first_run_reports_the_stages_its_progress_expects(method):
     vertices, faces = bumps(16)
     starts, _ = heard_stages(lambda progress: _rilievo.make_relief(vertices, faces, method=method, progress=progress))
-    expected = core.expected_stages(solves=method != "compress")
-    # bumps is two sheets: a model of several parts with t left to the run makes its relief at two
-    # t, the stages after locate twice (the progress counts a repeated stage once).
-    twice = expected[:2] + expected[2:] * 2
-    assert starts == (twice if method == "paper" else expected)
+    expected = core.expected_stages(method=method)
+    # bumps is two sheets: a model of several parts with t left to the run selects its handles at
+    # two t and makes its relief again, the stages after locate twice, unless the second t selects
+    # the same handles (the progress counts a repeated stage once).
+    again, same = expected[:2] + expected[2:] * 2, expected + list(core.SELECTING)
+    assert starts in ((again, same) if method == "paper" else (expected,))
 
 
 def test_a_run_with_given_handles_and_a_resolve_report_theirs():

@@ -300,7 +300,10 @@ def test_progress_hears_each_stage_start_and_end_from_a_worker_thread():
     stages = [stage for stage, ended, _ in heard if ended is not None]
     # Each stage's seconds once, those of a stage run twice (two t on a model of parts) added.
     assert sorted(set(stages)) == sorted(key for key in seconds if key != "total")
-    assert stages[0] == "frame" and stages[-1] == "quality"
+    # A model of parts is made at two t; when the second selects the first's handles again, which
+    # would make the same relief, the run ends on that selection's last stage.
+    assert stages[0] == "frame"
+    assert stages[-1] == "quality" or (stages[-1] == "connect" and stages.count("quality") == 1)
     assert [stage for stage, ended, _ in heard if ended is None] == stages
     assert {thread for _, _, thread in heard} == {"worker"}
 

@@ -66,7 +66,8 @@ struct EnhanceParams {
   double detail_limit = 1.0;
 };
 
-enum class Method { Paper, Compress, Laplacian, AttachOnly };
+// The paper's method, or a baseline to measure it against (the `method` parameter's choices).
+enum class Method { Paper, Compress, Laplacian, AttachOnly, Ams };
 
 // How the constrained solves are done: on kept factorizations with Schur updates and sparse
 // forward solves (fast), or each factored afresh by Eigen's CHOLMOD wrapper (reference: the plain

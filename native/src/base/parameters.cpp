@@ -216,8 +216,9 @@ std::vector<Parameter> make_table() {
   {
     Parameter method = described("method", Kind::Choice, "method", "Method", "", "solve", "",
                                  "the paper's method, or a baseline: compress (and cut at the plane), laplacian "
-                                 "(first-order solve), attach-only (only the attaching points held)");
-    method.choices = {"paper", "compress", "laplacian", "attach-only"};
+                                 "(first-order solve), attach-only (only the attaching points held), ams (appearance-mimicking "
+                                 "surfaces, Schüller et al. 2014: the normals fitted within the depth, no handles)");
+    method.choices = {"paper", "compress", "laplacian", "attach-only", "ams"};
     add(chosen<Method>(advanced(method), [](auto& run) -> auto& { return run.relief.method; }));
   }
   {

@@ -33,6 +33,7 @@ std::string method_name(Method method) {
     case Method::Compress: return "compress";
     case Method::Laplacian: return "laplacian";
     case Method::AttachOnly: return "attach-only";
+    case Method::Ams: return "ams";
   }
   return "paper";
 }

@@ -17,6 +17,7 @@ std::string stage_activity(const std::string& stage) {
       {"targets", "computing the handles' targets"},
       {"enhance", "enhancing detail"},
       {"solve", "solving the attachment"},
+      {"ams", "fitting the normals (ams)"},
       {"quality", "measuring quality"},
       {"plate", "building the printable solid"},
   };

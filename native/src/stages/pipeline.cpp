@@ -3,6 +3,7 @@
 // the attachment solve (3.4), then the quality measures. Each stage is a function of a file of
 // its own; this file runs them in order and keeps, for re-solves, what each one made.
 #include "stages/active_set.hpp"
+#include "stages/ams.hpp"
 #include "stages/attach.hpp"
 #include "stages/attachment_system.hpp"
 #include "stages/back_handles.hpp"
@@ -102,7 +103,8 @@ struct ReliefSolver::State {
   Relief relief;
   std::chrono::steady_clock::time_point started;
 
-  bool solves() const { return params.method != Method::Compress; }
+  // The paper's stages (handles, attachment solve), which the compress and ams baselines skip.
+  bool solves() const { return params.method != Method::Compress && params.method != Method::Ams; }
   bool links_parts() const { return solves() && params.connect.enabled && params.method != Method::AttachOnly; }
   template <typename Work>
   void stage(const std::string& name, Work&& work) {
@@ -121,6 +123,7 @@ struct ReliefSolver::State {
   void solve(bool depth_order);  // from the location's guards
   AttachOptions attach_options(bool depth_order) const;
   void fit_depth();  // solves again at the compression that gives α's depth
+  void fit_normals(const StepFn& step);  // the ams baseline
   void measure();
   void finish();
   const Pairs& pairs();  // waits for them the first time
@@ -291,6 +294,8 @@ void ReliefSolver::State::deform_and_finish(Measure measured) {
     relief.depth_solves = 0;
     relief.depth_correction = 1.0;
     if (params.locate.alpha_sets_depth) stage("depth_fit", [&] { fit_depth(); });
+  } else if (params.method == Method::Ams) {
+    stage("ams", [&] { fit_normals(stage_steps("ams", progress)); });
   } else {
     solved.attachment = {};
     solved.attachment.depth = located.location.positions.col(2).cwiseMax(0.0);  // compressed and cut at the plane
@@ -379,11 +384,35 @@ void ReliefSolver::State::fit_depth() {
   solved.attachment.depth *= relief.depth_correction;
 }
 
+// At compress's height (α's depth, as the method's depth fit gives it), so that the two are
+// compared at equal depth.
+void ReliefSolver::State::fit_normals(const StepFn& step) {
+  const Surface& surface = prepared.surface;
+  const SparseMatrix stiffness = surface.intrinsic ? surface.intrinsic->stiffness
+                                                   : cotangent_stiffness(surface.normalized, surface.faces(), surface.adjacency);
+  const Eigen::VectorXd mass = surface.intrinsic ? surface.intrinsic->mass : lumped_mass(surface.normalized, surface.faces());
+  AmsParams ams;
+  ams.height = params.locate.alpha * located.location.depth.maxCoeff();
+  ams.hidden_weight = params.solve.hidden_weight;
+  ams.backend = params.solve.backend;
+  solved.attachment = {};
+  if (!(ams.height > 0.0)) {
+    solved.attachment.depth = Eigen::VectorXd::Zero(surface.size());
+    return;
+  }
+  AmsRelief fitted = appearance_mimicking(stiffness, mass, located.location.depth, located.location.positions.col(2),
+                                          located.location.visibility.from_front, ams, step);
+  solved.attachment.depth = std::move(fitted.depth);
+  solved.attachment.fixed = std::move(fitted.bounded);
+  solved.attachment.rounds = fitted.rounds;
+}
+
 void ReliefSolver::State::measure() {
   Vertices relief_normalized = prepared.surface.normalized;
   relief_normalized.col(2) = solved.attachment.depth;
   // The compress baseline flattens what lies behind the plane onto it: that is its cut.
-  const Eigen::VectorXd uncut = solves() ? solved.attachment.depth : Eigen::VectorXd(located.location.positions.col(2));
+  const Eigen::VectorXd uncut = params.method == Method::Compress ? Eigen::VectorXd(located.location.positions.col(2))
+                                                                  : solved.attachment.depth;
   // Measured on the input's own vertices and faces, as the files are.
   const Vertices input_reference = prepared.surface.on_input(located.reference), input_relief = prepared.surface.on_input(relief_normalized);
   Eigen::VectorXd input_uncut(input_relief.rows());
