@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (const int t = in.next() % 13; t < 12) params.attach.t = t / 10.0;
   params.back_handles.grid = in.next() % 30;
   params.connect.enabled = in.next() % 2;
-  params.method = static_cast<rilievo::Method>(in.next() % 4);
+  params.method = static_cast<rilievo::Method>(in.next() % 5);  // the paper and its four baselines
   try {
     const rilievo::Relief relief = rilievo::make_relief(mesh, params);
     if (relief.vertices.rows() != vertices || !relief.vertices.allFinite()) std::abort();
