@@ -67,6 +67,7 @@ def make_relief(
     method: str = ...,
     frame: Literal["relief", "input"] = ...,
     detail_limit: float = ...,
+    hidden_depth: Optional[float] = ...,
     gradient_weight: float = ...,
     hidden_weight: float = ...,
     keep_depth_order: bool = ...,

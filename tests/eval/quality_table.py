@@ -7,8 +7,9 @@ compress (issue 16: mNA within 0.5 degrees or better, depth at least 0.9 of comp
 front_visible_kept at least 0.995, nothing cut, every piece seen from the back attached at four
 points at least, no spike) and the parts kept together, and counts how it does against ams
 (appearance-mimicking surfaces at the same height, issue 26). The method runs with the cotangent and
-with the intrinsic Laplacian, and on models of several parts also at the paper's t = 0.7 (the default
-leaves t to the run); the checks are the default's. Standard library only.
+with the intrinsic Laplacian; on models of one part also with --hidden-depth 1 (as before issue 26),
+and on models of several at the paper's t = 0.7 (the default leaves t to the run); the checks are
+the default's. Standard library only.
 
     tests/eval/quality_table.py --cli build/rilievo --shapes build/rilievo_shapes --out docs/quality.md
 
@@ -29,6 +30,7 @@ METHODS = ["paper", "compress", "laplacian", "attach-only", "ams"]
 NO_CONNECT = "paper --no-connect"  # multi-part meshes only: the breakage of the paper's Fig. 2(c)
 INTRINSIC = "paper --laplacian intrinsic"  # the intrinsic Delaunay Laplacian in place of the cotangent one
 PAPER_T = "paper --t 0.7"  # multi-part meshes only: the paper's t, which a model of several parts may not keep
+PAPER_HIDDEN = "paper --hidden-depth 1"  # every face compressed alike: the method before issue 26
 ALPHAS = [0.7, 0.35]
 # The paper's Table 1 (its own model, which we do not have): mNA and normal-map PSNR.
 PAPER_ROWS = [
@@ -43,16 +45,15 @@ GENERATED = {"figure": ([0, 0, -1], "multi_part"), "skeleton": ([0, 0, -1], "mul
 
 
 def methods_for(kind):
-    return METHODS + [INTRINSIC] + ([PAPER_T, NO_CONNECT] if kind != "single_part" else [])
+    # A model of several parts keeps the hidden depth of 1 by default: its PAPER_HIDDEN rows would be its paper rows.
+    return METHODS + [INTRINSIC] + ([PAPER_T, NO_CONNECT] if kind != "single_part" else [PAPER_HIDDEN])
 
 
 def run_one(cli, mesh, view, method, alpha, workdir):
     tag = f"{os.path.basename(mesh)}-{method}-{alpha}".replace("/", "_").replace(" ", "_")
     report = os.path.join(workdir, tag + ".json")
     output = os.path.join(workdir, tag + ".ply")
-    method_args = (["--method", "paper", "--no-connect"] if method == NO_CONNECT
-                   else ["--method", "paper", "--laplacian", "intrinsic"] if method == INTRINSIC
-                   else ["--method", "paper", "--t", "0.7"] if method == PAPER_T else ["--method", method])
+    method_args = ["--method", *method.split()]  # a variant is the method's name and its flags
     command = [cli, mesh, output, "--quiet", "--report", report, *method_args,
                "--alpha", str(alpha), "--view", *map(str, view)]
     done = subprocess.run(command, capture_output=True, text=True)
@@ -100,7 +101,8 @@ def checks(meshes, results):
     """What the method must show against compress (issue 16); returns (passed, failed, summary)."""
     passed, failed = [], []
     tally = {"mna": 0, "depth": 0, "kept": 0, "cut": 0, "attached": 0, "spikes": 0, "runs": 0,
-             "ams_mna": 0, "ams_kept": 0}
+             "ams_mna": 0, "ams_kept": 0, "before_ams_mna": 0, "before_kept": 0, "gain": 0.0, "worse": 0,
+             "better": 0}
 
     def check(ok, text):
         (passed if ok else failed).append(("ok    " if ok else "LOSES ") + text)
@@ -119,6 +121,13 @@ def checks(meshes, results):
             ams = results[(name, "ams", a)]["quality"]
             tally["ams_mna"] += q["mna_deg"] <= ams["mna_deg"] + 0.5
             tally["ams_kept"] += ams["front_visible_kept"] >= 0.995
+            before = results.get((name, PAPER_HIDDEN, a), paper)["quality"]
+            change = q["mna_deg"] - before["mna_deg"]
+            tally["before_ams_mna"] += before["mna_deg"] <= ams["mna_deg"] + 0.5
+            tally["before_kept"] += before["front_visible_kept"] >= 0.995
+            tally["gain"] += change
+            tally["worse"] += change > 0.5
+            tally["better"] += change < -0.5
             tally["mna"] += check(gap <= 0.5, f"{name} α={a}: mNA {q['mna_deg']:.2f} within 0.5° of compress "
                                               f"{compress['mna_deg']:.2f} or better ({gap:+.2f}°)")
             tally["depth"] += check(depth >= 0.9, f"{name} α={a}: depth {depth:.3f} of compress's (at least 0.9)")
@@ -142,7 +151,10 @@ def checks(meshes, results):
                f"{tally['cut']}; every piece seen from the back with ≥ 4 attaching points {tally['attached']}; "
                f"no spike {tally['spikes']}. Against ams at the same height: the method's mNA within 0.5° of "
                f"ams's or better {tally['ams_mna']} ({100 * tally['ams_mna'] / n:.0f} %); ams keeps ≥ 0.995 of "
-               f"what the viewer saw on {tally['ams_kept']}.")
+               f"what the viewer saw on {tally['ams_kept']}. Against `{PAPER_HIDDEN}` (every face compressed "
+               f"alike, as before issue 26): mNA {tally['gain']:+.2f}° in all, {tally['gain'] / n:+.2f}° a run "
+               f"(better by more than 0.5° on {tally['better']}, worse on {tally['worse']}); it was within 0.5° of "
+               f"ams's or better on {tally['before_ams_mna']} and kept ≥ 0.995 on {tally['before_kept']}.")
     return passed, failed, summary
 
 

@@ -38,6 +38,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.frame.view = {view[0], view[1], view[2]};
   params.locate.alpha = (in.next() % 12) / 10.0;  // 0 and 1.1 are out of range on purpose
   if (in.next() % 2) params.enhance.beta = (in.next() % 30) * 0.5 - 2.0;
+  if (in.next() % 3 == 0) params.enhance.hidden_depth = (in.next() % 13) / 10.0 - 0.1;  // −0.1 and 1.1 out of range
   // 1.1 is out of range; 12 leaves t unset: the default, which makes a model of several parts twice
   if (const int t = in.next() % 13; t < 12) params.attach.t = t / 10.0;
   params.back_handles.grid = in.next() % 30;

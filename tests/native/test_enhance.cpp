@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 namespace rilievo {
 namespace {
@@ -232,6 +233,39 @@ TEST(StageEnhance, BetaOneKeepsEveryFaceAsItIs) {
     EXPECT_NEAR(turned.row(f).mean(), centre, 1e-12);
   }
   EXPECT_GT(moved, 1e-3);
+}
+
+TEST(StageEnhance, HiddenDepthRescalesEachFaceAboutItsCentre) {
+  // Two faces, the first with a seen corner: below compression 1 a seen face keeps its target
+  // and a hidden one is compressed hidden_depth times as much; beyond 1 a seen face is brought
+  // back to the model's slope and a hidden one takes the rest.
+  const Faces faces = (Faces(2, 3) << 0, 1, 2, 3, 4, 5).finished();
+  const Adjacency adjacency = vertex_adjacency(6, faces);
+  const std::vector<std::uint8_t> seen = {0, 1, 0, 0, 0, 0};
+  const FaceCorners targets = (FaceCorners(2, 3) << 0.0, 0.3, 0.6, 1.0, 1.0, 1.6).finished();
+  const auto rescaled = [&](double compression, double hidden_depth) {
+    FaceCorners depths = targets;
+    share_hidden_depth(depths, faces, adjacency, seen, compression, hidden_depth);
+    return depths;
+  };
+  FaceCorners depths = rescaled(0.5, 0.4);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(depths(0, k), targets(0, k), 1e-15);
+    EXPECT_NEAR(depths(1, k), 1.2 + 0.4 * (targets(1, k) - 1.2), 1e-15);
+  }
+  depths = rescaled(2.0, 0.0);  // seen at compression 1 (half its target's slope), hidden at 1
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(depths(0, k), 0.3 + 0.5 * (targets(0, k) - 0.3), 1e-15);
+    EXPECT_NEAR(depths(1, k), 1.2 + 0.5 * (targets(1, k) - 1.2), 1e-15);
+  }
+  depths = rescaled(0.5, 1.0);  // at 1 and below compression 1 nothing changes
+  EXPECT_LT((depths - targets).cwiseAbs().maxCoeff(), 1e-15);
+
+  // A face next to a seen vertex counts as seen: joined at vertex 2, the second face keeps its target.
+  const Faces joined = (Faces(2, 3) << 0, 1, 2, 2, 4, 5).finished();
+  FaceCorners kept = targets;
+  share_hidden_depth(kept, joined, vertex_adjacency(6, joined), {0, 0, 0, 0, 0, 1}, 0.5, 0.0);
+  EXPECT_LT((kept - targets).cwiseAbs().maxCoeff(), 1e-15);
 }
 
 }  // namespace

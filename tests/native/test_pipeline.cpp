@@ -234,6 +234,9 @@ TEST(Pipeline, BadParametersAreRefused) {
   refused([](ReliefParams& p) { p.back_handles.theta_deg = -1; });
   refused([](ReliefParams& p) { p.back_handles.vd = -1; });
   refused([](ReliefParams& p) { p.enhance.beta = -1.0; });
+  refused([](ReliefParams& p) { p.enhance.hidden_depth = -0.1; });
+  refused([](ReliefParams& p) { p.enhance.hidden_depth = 1.5; });
+  refused([](ReliefParams& p) { p.enhance.hidden_depth = std::nan(""); });
   refused([](ReliefParams& p) { p.connect.epsilon = -1.0; });
   refused([](ReliefParams& p) { p.frame.view = Eigen::Vector3d::Zero(); });
   refused([](ReliefParams& p) { p.frame.up = Eigen::Vector3d(0, 0, 2); });  // parallel to the view
@@ -400,6 +403,37 @@ TEST(Pipeline, AlphaSetsTheDepthCompressGives) {
     // The initial location is still the one at α.
     EXPECT_LT((fitted.located - compressed.located).cwiseAbs().maxCoeff(), 1e-12);
   }
+}
+
+TEST(Pipeline, HiddenDepthGivesTheSeenFacesMoreOfTheModelAtTheSameDepth) {
+  // A model of one part flattens what no viewer sees by default: the depth fit finds a weaker
+  // compression of what is seen for the same height, and the relief looks more like the model
+  // than with every face compressed alike, its invariants kept. A ring seen at a slant hides its
+  // back half behind its front.
+  const Mesh mesh = shapes::ring(128, 1.0, 0.35, 0.12);
+  ReliefParams params = with_method(Method::Paper, 0.35);
+  params.frame.view = Eigen::Vector3d(0.5, 0.3, -0.8);
+  const Relief shared = make_relief(mesh, params);
+  params.enhance.hidden_depth = 1.0;
+  const Relief alike = make_relief(mesh, params);
+  EXPECT_EQ(shared.hidden_depth, one_part_hidden_depth);
+  EXPECT_EQ(alike.hidden_depth, 1.0);
+  expect_relief_invariants(mesh, shared);
+  EXPECT_GT(shared.compression, alike.compression);
+  EXPECT_NEAR(shared.depth.maxCoeff(), alike.depth.maxCoeff(), 1e-9 * alike.depth.maxCoeff());
+  EXPECT_LT(shared.quality.mna_deg, alike.quality.mna_deg);
+  EXPECT_GE(shared.quality.front_visible_kept, 0.995);
+
+  // A model of several parts keeps the paper's compression unless asked: there the same
+  // flattening pulled parts out of place.
+  const Mesh skeleton = shapes::skeleton(3);
+  const Relief parts = make_relief(skeleton, with_method(Method::Paper, 0.35));
+  EXPECT_EQ(parts.hidden_depth, 1.0);
+  ReliefParams flattening = with_method(Method::Paper, 0.35);
+  flattening.enhance.hidden_depth = 0.0;
+  const Relief flattened = make_relief(skeleton, flattening);
+  expect_relief_invariants(skeleton, flattened);
+  EXPECT_NEAR(flattened.depth.maxCoeff(), parts.depth.maxCoeff(), 1e-9 * parts.depth.maxCoeff());
 }
 
 }  // namespace

@@ -66,18 +66,27 @@ TEST(Reference, AGrowingDifferenceOnAKeptFactorMatchesTheReferenceSolve) {
 }
 
 TEST(Reference, RunsWithGuardRoundsAgreeWithTheReferenceBackend) {
-  // The blob's run pins front-visible vertices over more than one round, and pins vertices
-  // apart to keep the depth order.
+  // The blob's run with every face compressed alike pins front-visible vertices over more than
+  // one round, and pins vertices apart to keep the depth order.
   const Mesh mesh = shapes::blob(4);
-  ReliefSolver fast_solver(mesh, on(SolveBackend::Fast, 0.2));
+  ReliefParams fast_params = on(SolveBackend::Fast, 0.2), reference_params = on(SolveBackend::Reference, 0.2);
+  fast_params.enhance.hidden_depth = reference_params.enhance.hidden_depth = 1.0;
+  ReliefSolver fast_solver(mesh, fast_params);
   const Relief& fast = fast_solver.relief();
-  const Relief reference = make_relief(mesh, on(SolveBackend::Reference, 0.2));
+  const Relief reference = make_relief(mesh, reference_params);
   EXPECT_GT(fast.guard_rounds, 1) << "one round or none: the active set was not exercised";
   EXPECT_FALSE(fast.raised.empty()) << "no depth-order pin: its rounds were not exercised";
   EXPECT_EQ(fast.guards, reference.guards);
   EXPECT_EQ(fast.raised, reference.raised);
   EXPECT_EQ(fast.guard_rounds, reference.guard_rounds);
   EXPECT_LT(gap(fast, reference), 1e-8);
+
+  // At the automatic hidden depth of a model of one part, what is hidden flattened, the same.
+  const Relief shared = make_relief(mesh, on(SolveBackend::Fast, 0.2));
+  const Relief shared_reference = make_relief(mesh, on(SolveBackend::Reference, 0.2));
+  EXPECT_EQ(shared.hidden_depth, one_part_hidden_depth);
+  EXPECT_EQ(shared.guards, shared_reference.guards);
+  EXPECT_LT(gap(shared, shared_reference), 1e-8);
 }
 
 TEST(Reference, TheIntrinsicLaplacianAgreesWithTheReferenceBackendToo) {

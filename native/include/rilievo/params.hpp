@@ -34,6 +34,9 @@ struct BackHandleParams {
 // Stage 3: attaching points [3.2]. The paper's threshold t, and the stricter one a model of several
 // parts also tries when t is left to the run (pipeline.cpp).
 inline constexpr double paper_attach_threshold = 0.7;
+// The automatic hidden depth of a model of one part (EnhanceParams::hidden_depth); a model of
+// several keeps the paper's 1, where flattening what is hidden pulled parts out of place.
+inline constexpr double one_part_hidden_depth = 0.2;
 inline constexpr double strict_attach_threshold = 0.3;
 struct AttachParams {
   // Normalized-depth threshold in [0, 1]. Unset: the paper's for a model of one part; for several,
@@ -64,6 +67,11 @@ struct EnhanceParams {
   // (its normal against its smoothed normal, before compression): β recovers what compression
   // flattened without inventing more. 0 lifts the limit (the paper's formula as written).
   double detail_limit = 1.0;
+  // Below 1, what no viewer sees is compressed this many times as much as what is seen (never
+  // less than the compression beyond 1): its faces' target gradients and its handles' depths. A
+  // seen face's target is never steeper than the model's. What is hidden gives its depth to what
+  // is seen. 1 is the paper's, every face at the same compression; empty = auto (resolved_hidden_depth).
+  std::optional<double> hidden_depth;
 };
 
 // The paper's method, or a baseline to measure it against (the `method` parameter's choices).
@@ -118,6 +126,9 @@ struct ReliefParams {
 void validate_params(const ReliefParams& params);
 
 double resolved_beta(const EnhanceParams& enhance, double alpha);
+// The hidden depth a run uses: as given, or one_part_hidden_depth for a model of one part and 1
+// (the paper's) for one of several.
+double resolved_hidden_depth(const EnhanceParams& enhance, int parts);
 
 std::string method_name(Method method);
 

@@ -79,6 +79,7 @@ struct Relief {
   int depth_solves = 0;           // re-solves that search took
   double depth_correction = 1.0;  // the last < 1 % of the depth, closed by scaling
   double beta = 0.0;     // as resolved
+  double hidden_depth = 1.0;  // as resolved
   double t = 0.0;        // the attaching threshold the handles were chosen with (as given, or chosen)
   double epsilon = 0.0;  // as resolved, input units
   ReliefParams params;

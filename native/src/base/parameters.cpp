@@ -143,6 +143,18 @@ std::vector<Parameter> make_table() {
                               "Laplacian filtering passes that give the smoothed normals n°"),
                     0.0, unbounded)),
              [](auto& run) -> auto& { return run.relief.enhance.smoothing_iterations; }));
+  {
+    Parameter hidden = unset_means(
+        ranged(described("hidden_depth", Kind::Number, "hidden depth", "Hidden depth", "", "shape", "",
+                         "what no viewer sees is compressed to this times the compression of what is seen: below "
+                         "1 the hidden faces and handles flatten and give their depth to the seen ones, never "
+                         "steeper than the model; 1 = the paper's, every face alike; auto is 0.2 for a model of one "
+                         "part, else 1"),
+               0.0, 1.0),
+        "auto");
+    hidden.artist_default = 1.0;
+    add(stored(advanced(hidden), [](auto& run) -> auto& { return run.relief.enhance.hidden_depth; }));
+  }
 
   // The handles on the back.
   {

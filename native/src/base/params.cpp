@@ -27,6 +27,11 @@ double resolved_beta(const EnhanceParams& enhance, double alpha) {
   return alpha > 0.6 ? 1.0 : 2.0;
 }
 
+double resolved_hidden_depth(const EnhanceParams& enhance, int parts) {
+  if (enhance.hidden_depth) return *enhance.hidden_depth;
+  return parts > 1 ? 1.0 : one_part_hidden_depth;
+}
+
 std::string method_name(Method method) {
   switch (method) {
     case Method::Paper: return "paper";

@@ -67,14 +67,16 @@ nlohmann::json parameter_json(const ParameterValue& value) {
 }
 
 nlohmann::json report_json(const Relief& relief) {
-  // Every relief parameter by its name in the table, as the run resolved it: β and ε as used,
-  // whether β was automatic beside it.
+  // Every relief parameter by its name in the table, as the run resolved it: β, the hidden depth
+  // and ε as used, whether β and the hidden depth were automatic beside them.
   nlohmann::json params;
   const RunParameters run{relief.params, {}};
   for (const Parameter& parameter : parameters())
     if (parameter.scope == ParameterScope::Relief) params[parameter.name] = parameter_json(parameter.get(run));
   params["beta"] = relief.beta;
   params["beta_auto"] = !relief.params.enhance.beta.has_value();
+  params["hidden_depth"] = relief.hidden_depth;
+  params["hidden_depth_auto"] = !relief.params.enhance.hidden_depth.has_value();
   params["t"] = relief.t;
   params["t_auto"] = !relief.params.attach.t.has_value();
   params["epsilon"] = relief.epsilon;

@@ -110,6 +110,30 @@ FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& face
   });
 }
 
+double hidden_depth_scale(double compression, double hidden_depth) {
+  return compression > 0.0 ? std::max(hidden_depth * compression, compression - 1.0) / compression : 1.0;
+}
+
+void share_hidden_depth(FaceCorners& depths, const Faces& faces, const Adjacency& adjacency,
+                        const std::vector<std::uint8_t>& seen, double compression, double hidden_depth) {
+  if (!(compression > 0.0)) return;
+  // The ring around what is seen counts as seen: its faces shape the normals of the silhouette's
+  // vertices, which bend where the hidden faces next to them flatten.
+  std::vector<std::uint8_t> near_seen = seen;
+  for (int v = 0; v < static_cast<int>(seen.size()); ++v)
+    if (seen[static_cast<size_t>(v)])
+      for (const int* w = adjacency.begin(v); w != adjacency.end(v); ++w) near_seen[static_cast<size_t>(*w)] = 1;
+  const double seen_scale = std::min(compression, 1.0) / compression;
+  const double hidden_scale = hidden_depth_scale(compression, hidden_depth);
+#pragma omp parallel for schedule(static) if (faces.rows() >= parallel_from)
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const bool is_seen = near_seen[faces(f, 0)] || near_seen[faces(f, 1)] || near_seen[faces(f, 2)];
+    const double scale = is_seen ? seen_scale : hidden_scale;
+    const double mean = depths.row(f).mean();
+    depths.row(f) = (depths.row(f).array() - mean) * scale + mean;
+  }
+}
+
 Enhancer::Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params)
     : surface_(surface), face_sign_(face_sign), params_(params) {}
 

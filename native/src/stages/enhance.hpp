@@ -10,6 +10,7 @@
 
 #include <rilievo/mesh.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -39,6 +40,17 @@ FaceCorners target_corner_depths(const Vertices& compressed, const Faces& faces,
 // every face exactly as it is, and β adds the enhancement's change only.
 FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& faces, const Vertices& normals,
                                    const Vertices& enhanced, const std::vector<double>& face_sign);
+
+// What no viewer sees is compressed max(hidden_depth·c, c − 1) where the model is compressed c
+// (EnhanceParams::hidden_depth): this is that over c, what a hidden depth is multiplied by.
+double hidden_depth_scale(double compression, double hidden_depth);
+
+// Rescales each face's target corner depths, made at compression `compression`, about their mean:
+// a face with a corner in `seen` or next to a vertex in it to compression min(c, 1), the others
+// by hidden_depth_scale(), so that at the same relief height the seen faces keep more of the
+// model's slopes and the hidden ones, flatter, carry less of the depth.
+void share_hidden_depth(FaceCorners& depths, const Faces& faces, const Adjacency& adjacency,
+                        const std::vector<std::uint8_t>& seen, double compression, double hidden_depth);
 
 // The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
 // detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's

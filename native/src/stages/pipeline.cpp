@@ -335,12 +335,23 @@ void ReliefSolver::State::set_targets() {
       located.location.positions, selected.handles, prepared.facts, pairs(),
       linked ? std::optional<PartLabels>(linked_groups(prepared.facts.pieces, kept.system->links, kept.system->link_weight)) : std::nullopt,
       located.location.visibility, params.method);
+  relief.hidden_depth = resolved_hidden_depth(params.enhance, prepared.facts.input_parts.count);
+  if (relief.hidden_depth < 1.0) {
+    // The handles no viewer sees flatten with the faces around them (the attaching points are at 0).
+    const double scale = hidden_depth_scale(located.compression, relief.hidden_depth);
+    for (size_t k = 0; k < solved.constraints.vertices.size(); ++k)
+      if (!located.seen[static_cast<size_t>(solved.constraints.vertices[k])]) solved.constraints.depths[k] *= scale;
+  }
   relief.parts = summarize_parts(selected.handles, solved.constraints, prepared.facts, params.method, selected.piece_counts);
 }
 
 void ReliefSolver::State::enhance() {
   relief.beta = resolved_beta(params.enhance, params.locate.alpha);
-  solved.divergences = kept.system->divergences(prepared.surface, kept.enhancer->targets(located.location.positions, located.compression, relief.beta));
+  FaceCorners targets = kept.enhancer->targets(located.location.positions, located.compression, relief.beta);
+  if (relief.hidden_depth < 1.0)
+    share_hidden_depth(targets, prepared.surface.faces(), prepared.surface.adjacency, located.seen, located.compression,
+                       relief.hidden_depth);
+  solved.divergences = kept.system->divergences(prepared.surface, targets);
 }
 
 AttachOptions ReliefSolver::State::attach_options(bool depth_order) const {
@@ -455,7 +466,10 @@ void ReliefSolver::State::finish() {
   relief.compression = located.compression;
   relief.params = params;
   relief.epsilon = prepared.facts.epsilon / frame.scale;
-  if (!solves()) relief.beta = resolved_beta(params.enhance, params.locate.alpha);
+  if (!solves()) {
+    relief.beta = resolved_beta(params.enhance, params.locate.alpha);
+    relief.hidden_depth = resolved_hidden_depth(params.enhance, prepared.facts.input_parts.count);
+  }
   relief.input.vertices = static_cast<int>(mesh.vertices.rows());
   relief.input.faces = static_cast<int>(mesh.faces.rows());
   relief.input.parts = prepared.facts.input_parts.count;
