@@ -245,7 +245,7 @@ TEST(StageEnhance, HiddenDepthRescalesEachFaceAboutItsCentre) {
   const FaceCorners targets = (FaceCorners(2, 3) << 0.0, 0.3, 0.6, 1.0, 1.0, 1.6).finished();
   const auto rescaled = [&](double compression, double hidden_depth) {
     FaceCorners depths = targets;
-    share_hidden_depth(depths, faces, adjacency, seen, compression, hidden_depth);
+    share_hidden_depth(depths, faces_near_seen(faces, adjacency, seen), compression, hidden_depth);
     return depths;
   };
   FaceCorners depths = rescaled(0.5, 0.4);
@@ -264,7 +264,7 @@ TEST(StageEnhance, HiddenDepthRescalesEachFaceAboutItsCentre) {
   // A face next to a seen vertex counts as seen: joined at vertex 2, the second face keeps its target.
   const Faces joined = (Faces(2, 3) << 0, 1, 2, 2, 4, 5).finished();
   FaceCorners kept = targets;
-  share_hidden_depth(kept, joined, vertex_adjacency(6, joined), {0, 0, 0, 0, 0, 1}, 0.5, 0.0);
+  share_hidden_depth(kept, faces_near_seen(joined, vertex_adjacency(6, joined), {0, 0, 0, 0, 0, 1}), 0.5, 0.0);
   EXPECT_LT((kept - targets).cwiseAbs().maxCoeff(), 1e-15);
 }
 

@@ -114,21 +114,28 @@ double hidden_depth_scale(double compression, double hidden_depth) {
   return compression > 0.0 ? std::max(hidden_depth * compression, compression - 1.0) / compression : 1.0;
 }
 
-void share_hidden_depth(FaceCorners& depths, const Faces& faces, const Adjacency& adjacency,
-                        const std::vector<std::uint8_t>& seen, double compression, double hidden_depth) {
-  if (!(compression > 0.0)) return;
+std::vector<std::uint8_t> faces_near_seen(const Faces& faces, const Adjacency& adjacency,
+                                          const std::vector<std::uint8_t>& seen) {
   // The ring around what is seen counts as seen: its faces shape the normals of the silhouette's
   // vertices, which bend where the hidden faces next to them flatten.
   std::vector<std::uint8_t> near_seen = seen;
   for (int v = 0; v < static_cast<int>(seen.size()); ++v)
     if (seen[static_cast<size_t>(v)])
       for (const int* w = adjacency.begin(v); w != adjacency.end(v); ++w) near_seen[static_cast<size_t>(*w)] = 1;
+  std::vector<std::uint8_t> near_faces(static_cast<size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    near_faces[static_cast<size_t>(f)] = near_seen[faces(f, 0)] || near_seen[faces(f, 1)] || near_seen[faces(f, 2)];
+  return near_faces;
+}
+
+void share_hidden_depth(FaceCorners& depths, const std::vector<std::uint8_t>& near_seen_faces, double compression,
+                        double hidden_depth) {
+  if (!(compression > 0.0)) return;
   const double seen_scale = std::min(compression, 1.0) / compression;
   const double hidden_scale = hidden_depth_scale(compression, hidden_depth);
-#pragma omp parallel for schedule(static) if (faces.rows() >= parallel_from)
-  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    const bool is_seen = near_seen[faces(f, 0)] || near_seen[faces(f, 1)] || near_seen[faces(f, 2)];
-    const double scale = is_seen ? seen_scale : hidden_scale;
+#pragma omp parallel for schedule(static) if (depths.rows() >= parallel_from)
+  for (Eigen::Index f = 0; f < depths.rows(); ++f) {
+    const double scale = near_seen_faces[static_cast<size_t>(f)] ? seen_scale : hidden_scale;
     const double mean = depths.row(f).mean();
     depths.row(f) = (depths.row(f).array() - mean) * scale + mean;
   }
@@ -137,7 +144,8 @@ void share_hidden_depth(FaceCorners& depths, const Faces& faces, const Adjacency
 Enhancer::Enhancer(const Surface& surface, const std::vector<double>& face_sign, const EnhanceParams& params)
     : surface_(surface), face_sign_(face_sign), params_(params) {}
 
-FaceCorners Enhancer::targets(const Vertices& compressed, double compression, double beta) {
+FaceCorners Enhancer::targets(const Vertices& compressed, double compression, double beta, double hidden_depth,
+                              const std::vector<std::uint8_t>& seen) {
   const Faces& faces = surface_.faces();
   const int passes = params_.smoothing_iterations;
   Eigen::VectorXd limit;
@@ -152,12 +160,18 @@ FaceCorners Enhancer::targets(const Vertices& compressed, double compression, do
     compressed_ = Compressed{compression, std::move(normals), std::move(smoothed)};
   }
   const Vertices enhanced = enhanced_normals(compressed_->normals, compressed_->smoothed, beta, limit);
-  return enhanced_corner_depths(compressed, faces, compressed_->normals, enhanced, face_sign_);
+  FaceCorners depths = enhanced_corner_depths(compressed, faces, compressed_->normals, enhanced, face_sign_);
+  if (hidden_depth < 1.0) {
+    if (!near_seen_faces_) near_seen_faces_ = faces_near_seen(faces, surface_.adjacency, seen);
+    share_hidden_depth(depths, *near_seen_faces_, compression, hidden_depth);
+  }
+  return depths;
 }
 
 double Enhancer::bytes() const {
   double bytes = model_detail_ ? bytes_of(*model_detail_) : 0.0;
   if (compressed_) bytes += bytes_of(compressed_->normals) + bytes_of(compressed_->smoothed);
+  if (near_seen_faces_) bytes += static_cast<double>(near_seen_faces_->size());
   return bytes;
 }
 

@@ -45,12 +45,16 @@ FaceCorners enhanced_corner_depths(const Vertices& compressed, const Faces& face
 // (EnhanceParams::hidden_depth): this is that over c, what a hidden depth is multiplied by.
 double hidden_depth_scale(double compression, double hidden_depth);
 
+// Per face, 1 where a corner is in `seen` (per vertex) or next to a vertex in it.
+std::vector<std::uint8_t> faces_near_seen(const Faces& faces, const Adjacency& adjacency,
+                                          const std::vector<std::uint8_t>& seen);
+
 // Rescales each face's target corner depths, made at compression `compression`, about their mean:
-// a face with a corner in `seen` or next to a vertex in it to compression min(c, 1), the others
-// by hidden_depth_scale(), so that at the same relief height the seen faces keep more of the
+// a face of `near_seen_faces` (faces_near_seen()) to compression min(c, 1), the others by
+// hidden_depth_scale(), so that at the same relief height the seen faces keep more of the
 // model's slopes and the hidden ones, flatter, carry less of the depth.
-void share_hidden_depth(FaceCorners& depths, const Faces& faces, const Adjacency& adjacency,
-                        const std::vector<std::uint8_t>& seen, double compression, double hidden_depth);
+void share_hidden_depth(FaceCorners& depths, const std::vector<std::uint8_t>& near_seen_faces, double compression,
+                        double hidden_depth);
 
 // The enhancement of one surface for any α and β, keeping what outlives a solve: the model's own
 // detail angles (the mesh's alone) and the compressed mesh's normals with their smoothing (α's
@@ -63,8 +67,10 @@ class Enhancer {
 
   // The target corner depths (the target gradient g) of the located surface `compressed`, made at
   // compression `compression`, its detail enhanced by `beta`: each face turned from its own
-  // normal by what the enhancement did to its corners.
-  FaceCorners targets(const Vertices& compressed, double compression, double beta);
+  // normal by what the enhancement did to its corners; below a `hidden_depth` of 1, shared with
+  // share_hidden_depth() between what `seen` (per vertex, the same at every call) holds and the rest.
+  FaceCorners targets(const Vertices& compressed, double compression, double beta, double hidden_depth,
+                      const std::vector<std::uint8_t>& seen);
   double bytes() const;  // what it keeps between solves
 
  private:
@@ -77,6 +83,7 @@ class Enhancer {
     Vertices normals, smoothed;  // n and n° at that compression
   };
   std::optional<Compressed> compressed_;
+  std::optional<std::vector<std::uint8_t>> near_seen_faces_;  // faces_near_seen(), when first needed
 };
 
 }  // namespace rilievo

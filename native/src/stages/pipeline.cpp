@@ -347,11 +347,9 @@ void ReliefSolver::State::set_targets() {
 
 void ReliefSolver::State::enhance() {
   relief.beta = resolved_beta(params.enhance, params.locate.alpha);
-  FaceCorners targets = kept.enhancer->targets(located.location.positions, located.compression, relief.beta);
-  if (relief.hidden_depth < 1.0)
-    share_hidden_depth(targets, prepared.surface.faces(), prepared.surface.adjacency, located.seen, located.compression,
-                       relief.hidden_depth);
-  solved.divergences = kept.system->divergences(prepared.surface, targets);
+  solved.divergences = kept.system->divergences(
+      prepared.surface, kept.enhancer->targets(located.location.positions, located.compression, relief.beta,
+                                               relief.hidden_depth, located.seen));
 }
 
 AttachOptions ReliefSolver::State::attach_options(bool depth_order) const {
