@@ -425,7 +425,7 @@ TEST(Pipeline, HiddenDepthGivesTheSeenFacesMoreOfTheModelAtTheSameDepth) {
   EXPECT_GE(shared.quality.front_visible_kept, 0.995);
 
   // A model of several parts keeps the paper's compression unless asked: there the same
-  // flattening pulled parts out of place.
+  // flattening cost some models what the viewer saw.
   const Mesh skeleton = shapes::skeleton(3);
   const Relief parts = make_relief(skeleton, with_method(Method::Paper, 0.35));
   EXPECT_EQ(parts.hidden_depth, 1.0);
@@ -434,6 +434,26 @@ TEST(Pipeline, HiddenDepthGivesTheSeenFacesMoreOfTheModelAtTheSameDepth) {
   const Relief flattened = make_relief(skeleton, flattening);
   expect_relief_invariants(skeleton, flattened);
   EXPECT_NEAR(flattened.depth.maxCoeff(), parts.depth.maxCoeff(), 1e-9 * parts.depth.maxCoeff());
+
+  // At the same compression and handles, a model of one part flattens its hidden back handles
+  // towards the plane; on one of several they hold parts on each other and keep their depths.
+  const auto back_handle_shift = [](const Mesh& model, const Eigen::Vector3d& view) {
+    ReliefParams fixed = with_method(Method::Paper, 0.35);
+    fixed.frame.view = view;
+    fixed.locate.alpha_sets_depth = false;
+    fixed.attach.t = paper_attach_threshold;
+    fixed.enhance.hidden_depth = 1.0;
+    const Relief paper = make_relief(model, fixed);
+    fixed.enhance.hidden_depth = 0.2;
+    const Relief shared = make_relief(model, fixed);
+    EXPECT_EQ(shared.handles.back, paper.handles.back);
+    EXPECT_FALSE(paper.handles.back.empty());
+    double shift = 0.0;
+    for (const int v : paper.handles.back) shift = std::max(shift, std::abs(shared.depth[v] - paper.depth[v]));
+    return shift / paper.depth.maxCoeff();
+  };
+  EXPECT_GT(back_handle_shift(mesh, Eigen::Vector3d(0.5, 0.3, -0.8)), 1e-3);
+  EXPECT_LT(back_handle_shift(skeleton, Eigen::Vector3d(0.0, 0.0, -1.0)), 1e-9);
 }
 
 }  // namespace

@@ -336,8 +336,11 @@ void ReliefSolver::State::set_targets() {
       linked ? std::optional<PartLabels>(linked_groups(prepared.facts.pieces, kept.system->links, kept.system->link_weight)) : std::nullopt,
       located.location.visibility, params.method);
   relief.hidden_depth = resolved_hidden_depth(params.enhance, prepared.facts.input_parts.count);
-  if (relief.hidden_depth < 1.0) {
-    // The handles no viewer sees flatten with the faces around them (the attaching points are at 0).
+  if (relief.hidden_depth < 1.0 && prepared.facts.input_parts.count == 1) {
+    // On a model of one part the handles no viewer sees are on its back, which flattens towards
+    // the plane with the faces around it (the attaching points are at 0). On one of several a
+    // hidden handle also holds a part on the one behind it: flattened towards the plane, it pulls
+    // the part out of its place (ToyCar at α = 0.7 and h = 0.2: mNA 2.7° → 12.5°, compression 1.8).
     const double scale = hidden_depth_scale(located.compression, relief.hidden_depth);
     for (size_t k = 0; k < solved.constraints.vertices.size(); ++k)
       if (!located.seen[static_cast<size_t>(solved.constraints.vertices[k])]) solved.constraints.depths[k] *= scale;
