@@ -12,6 +12,7 @@ add_library(rilievo_core STATIC
   src/base/params.cpp
   src/base/resources.cpp
   src/base/stage.cpp
+  src/base/threads.cpp
   src/mesh/hygiene.cpp
   src/mesh/intrinsic_laplacian.cpp
   src/mesh/mesh.cpp

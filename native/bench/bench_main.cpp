@@ -2,6 +2,7 @@
 // against a bare CHOLMOD factor + solve of the same constrained system in the same process,
 // each the best of a few runs taken in turns.
 // Each case runs in a child process, so its peak memory is its own. Writes a Markdown table.
+#include "base/threads.hpp"
 #include "stages/frame.hpp"
 #include "mesh/operators.hpp"
 #include "mesh/png_image.hpp"
@@ -16,6 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -27,9 +29,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <numeric>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <thread>
 
 using namespace rilievo;
 
@@ -108,7 +112,10 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
                            {"depth_solves", relief.depth_solves},
                            {"guards", relief.guards.size()},
                            {"factorizations", solver->factorizations()}};
-  for (const StageTime& stage : relief.seconds) result["stages"][stage.stage] = stage.seconds;
+  for (const StageTime& stage : relief.seconds) {
+    result["stages"][stage.stage] = stage.seconds;
+    result["memory"][stage.stage] = {{"resident_mb", stage.resident_bytes / 1e6}, {"kept_mb", stage.kept_bytes / 1e6}};
+  }
   result["bare"] = *std::min_element(bare_times.begin(), bare_times.end());
   result["bare_times"] = bare_times;
   // Re-solves on the kept factorizations: another β, another α, edited handles.
@@ -169,6 +176,92 @@ nlohmann::json in_child(Work&& work) {
   waitpid(child, &status, 0);
   if (text.empty()) return {{"error", "the case crashed"}};
   return nlohmann::json::parse(text);
+}
+
+// Processes that keep a core each busy until they are ended: the benchmark's competition.
+class BusyProcesses {
+ public:
+  explicit BusyProcesses(int count) {
+    for (int k = 0; k < count; ++k) {
+      const pid_t child = fork();
+      if (child < 0) throw std::runtime_error("fork failed");
+      if (child == 0)
+        for (volatile unsigned long spin = 0;; spin = spin + 1) {
+        }
+      children_.push_back(child);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // scheduled, and the load seen
+  }
+  ~BusyProcesses() {
+    for (const pid_t child : children_) kill(child, SIGKILL);
+    for (const pid_t child : children_) waitpid(child, nullptr, 0);
+  }
+  BusyProcesses(const BusyProcesses&) = delete;
+  BusyProcesses& operator=(const BusyProcesses&) = delete;
+
+ private:
+  std::vector<pid_t> children_;
+};
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+// A run that shares the machine: the model alone (the best of `repeats`) and beside as many busy
+// processes as there are cores (the median of at least five: the competition spreads them), with the
+// threads chosen from the cores free and with every core's thread as before.
+nlohmann::json busy_case(const std::string& name, const Mesh& mesh, const Eigen::Vector3d& view, int repeats) {
+  nlohmann::json rows = nlohmann::json::array();
+  const int cores = usable_cores();
+  for (const int threads : {0, cores, 1}) {
+    ReliefParams params;
+    params.frame.view = view;
+    params.solve.threads = threads;
+    std::vector<double> alone, busy;
+    int took_alone = 0, took_busy = 0;
+    for (int run = 0; run < repeats; ++run) {
+      const Relief relief = make_relief(mesh, params);
+      alone.push_back(relief.total_seconds);
+      took_alone = relief.threads;
+    }
+    {
+      const BusyProcesses competition(cores);
+      for (int run = 0; run < std::max(repeats, 5); ++run) {
+        const Relief relief = make_relief(mesh, params);
+        busy.push_back(relief.total_seconds);
+        took_busy = relief.threads;
+      }
+    }
+    rows.push_back({{"mesh", name},           {"vertices", mesh.vertices.rows()}, {"threads", threads},
+                    {"busy_processes", cores}, {"alone", *std::min_element(alone.begin(), alone.end())},
+                    {"busy", median(busy)},    {"busy_times", busy},
+                    {"threads_alone", took_alone}, {"threads_busy", took_busy}});
+  }
+  return rows;
+}
+
+// A catalogue made by `engines` processes at once, each of `threads` threads (0: the cores free
+// when each run starts), as rilievo-batch's engines make it: models a minute over `models` runs.
+nlohmann::json batch_split(const Mesh& mesh, const Eigen::Vector3d& view, int models, int engines, int threads) {
+  const auto started = std::chrono::steady_clock::now();
+  std::vector<pid_t> children;
+  for (int e = 0; e < engines; ++e) {
+    const pid_t child = fork();
+    if (child < 0) throw std::runtime_error("fork failed");
+    if (child == 0) {
+      ReliefParams params;
+      params.frame.view = view;
+      params.solve.threads = threads;
+      for (int m = e; m < models; m += engines) make_relief(mesh, params);
+      _exit(0);
+    }
+    children.push_back(child);
+  }
+  for (const pid_t child : children) waitpid(child, nullptr, 0);
+  const double seconds = seconds_since(started);
+  return {{"engines", engines}, {"threads", threads}, {"models", models}, {"seconds", seconds},
+          {"models_per_minute", 60.0 * models / seconds}};
 }
 
 // Log-log plot of seconds against vertices: the pipeline in red, the bare factor + solve in
@@ -232,6 +325,8 @@ int main(int argc, char** argv) {
   int repeats = 3;
   app.add_option("--repeat", repeats, "runs of the pipeline (and of the bare factor + solve) per case; the best counts")
       ->check(CLI::PositiveNumber);
+  bool sharing = true;
+  app.add_flag("!--no-sharing", sharing, "leave out the runs beside busy processes and the batch's thread splits");
   CLI11_PARSE(app, argc, argv);
 
   struct Case {
@@ -311,6 +406,51 @@ int main(int argc, char** argv) {
   table << "\nRe-solves on the kept factorizations: another β and another α as Live makes them (the relief, then its "
            "quality figures once the slider rests), and edited handles as Re-solve makes them (quality included):\n\n"
         << resolves.str();
+  if (sharing && only.empty()) {
+    // A CAD model of many parts, where the parallel loops are many and short: AntiqueCamera when
+    // the shared meshes are there, else the generated figure.
+    std::string name = "figure (8 parts), k=4";
+    std::function<Mesh()> make = [] { return shapes::figure(4); };
+    Eigen::Vector3d view(0, 0, -1);
+    const std::filesystem::path camera = std::filesystem::path(shared) / "AntiqueCamera.obj";
+    if (!shared.empty() && std::filesystem::exists(camera)) {
+      name = "AntiqueCamera.obj";
+      make = [path = camera.string()] { return read_mesh(path); };
+    }
+    std::cerr << "bench: " << name << " beside busy processes ..." << std::endl;
+    const nlohmann::json rows = in_child([&] { return busy_case(name, make(), view, repeats); });
+    table << "\nA run beside busy processes, as many as the cores, started by the benchmark (alone: the best of "
+          << repeats << " runs; beside them: the median of " << std::max(repeats, 5) << "), with the threads chosen from the cores free (0), as "
+                         "many as the cores (as every run took them before), and one:\n\n"
+             "| mesh | vertices | threads asked | took alone | took beside | busy processes | alone s | beside s | "
+             "beside / alone |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const nlohmann::json& row : rows.is_array() ? rows : nlohmann::json::array()) {
+      char line[256];
+      std::snprintf(line, sizeof line, "| %s | %lld | %d | %d | %d | %d | %.2f | %.2f | %.2f |\n",
+                    row["mesh"].get<std::string>().c_str(), row["vertices"].get<long long>(), row["threads"].get<int>(),
+                    row["threads_alone"].get<int>(), row["threads_busy"].get<int>(), row["busy_processes"].get<int>(),
+                    row["alone"].get<double>(), row["busy"].get<double>(),
+                    row["busy"].get<double>() / row["alone"].get<double>());
+      table << line;
+    }
+    std::cerr << "bench: beside busy processes: " << rows.dump() << std::endl;
+    // The batch: the same model 12 times by 1 or 2 engines at once, each at each thread count.
+    const Mesh model = make();
+    const int cores = usable_cores();
+    table << "\nA catalogue of the same model 12 times, made by engine processes side by side as rilievo-batch's "
+             "are, at each split of the "
+          << cores << " cores (threads 0: each run takes the cores free when it starts):\n\n"
+                      "| engines at once | threads each | seconds | models a minute |\n|---:|---:|---:|---:|\n";
+    for (const int engines : {1, cores})
+      for (const int threads : {1, cores, 0}) {
+        const nlohmann::json split = batch_split(model, view, 12, engines, threads);
+        char line[160];
+        std::snprintf(line, sizeof line, "| %d | %d | %.2f | %.1f |\n", engines, threads, split["seconds"].get<double>(),
+                      split["models_per_minute"].get<double>());
+        table << line;
+        std::cerr << "bench: batch split: " << split.dump() << std::endl;
+      }
+  }
   std::cout << table.str();
   if (!out.empty()) {
     std::ofstream(out) << table.str();

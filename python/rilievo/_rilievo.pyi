@@ -75,6 +75,7 @@ def make_relief(
     solver: Literal["fast", "reference"] = ...,
     laplacian: Literal["cotangent", "intrinsic"] = ...,
     memory_limit_gb: float = ...,
+    threads: int = ...,
     progress: Optional[Progress] = ...,
     cancel: Optional[CancelFlag] = ...,
 ) -> Relief:

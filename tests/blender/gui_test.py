@@ -460,7 +460,10 @@ def check_early_end(how, job, step):
         # The stage running when it was told finishes; the next one is refused as it starts.
         if sum(seconds is None for _, seconds in after) > 1 or sum(seconds is not None for _, seconds in after) > 1:
             problems.append(f"the worker went on after it was told to stop: {after}")
-        if not isinstance(job.error, engine.Cancelled):
+        # A worker that had ended when it was told (Esc between its end and the operator's next tick)
+        # cannot be stopped: its result must be dropped, which the scene and the report show below.
+        ended_first = job.error is None and job.ended is not None and job.ended <= job.stopped_at
+        if not isinstance(job.error, engine.Cancelled) and not ended_first:
             problems.append(f"the worker ended with {job.error!r}, not cancelled")
     objects = sorted(bpy.data.objects.keys())
     if objects != sorted(step["objects"]):

@@ -44,9 +44,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.back_handles.grid = in.next() % 30;
   params.connect.enabled = in.next() % 2;
   params.method = static_cast<rilievo::Method>(in.next() % 5);  // the paper and its four baselines
+  params.solve.threads = in.next() % 5 - 1;  // −1 is out of range; 0 the cores free
   try {
     const rilievo::Relief relief = rilievo::make_relief(mesh, params);
     if (relief.vertices.rows() != vertices || !relief.vertices.allFinite()) std::abort();
+    if (params.solve.threads > 0 ? relief.threads != params.solve.threads : relief.threads < 1) std::abort();
     for (const int v : relief.handles.attaching)
       if (std::abs(relief.vertices(v, 2)) > 1e-6 * (1.0 + relief.vertices.cwiseAbs().maxCoeff())) std::abort();
   } catch (const rilievo::InputError&) {

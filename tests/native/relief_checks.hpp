@@ -48,4 +48,17 @@ inline void expect_relief_invariants(const Mesh& input, const Relief& relief) {
   EXPECT_TRUE(relief.depth.isApprox(relief.vertices.col(2)));
 }
 
+// A re-solve against a fresh run of the same parameters and handles: its depth fit starts from
+// the last compression, not from α, so it ends within the search's 1 % tolerance of the fresh
+// run's compression (an end each side of it: 2 %) and, after the scaling, at the same height.
+inline void expect_like_a_fresh_run(const Mesh& input, const Relief& resolved, const Relief& fresh) {
+  ASSERT_EQ(resolved.depth.size(), input.vertices.rows());
+  EXPECT_EQ(resolved.handles.back, fresh.handles.back);
+  EXPECT_EQ(resolved.handles.attaching, fresh.handles.attaching);
+  const double height = fresh.depth.maxCoeff();
+  EXPECT_NEAR(resolved.depth.maxCoeff(), height, 1e-9 * height);
+  EXPECT_NEAR(resolved.compression, fresh.compression, 0.02 * fresh.compression);
+  EXPECT_LT((resolved.depth - fresh.depth).cwiseAbs().maxCoeff(), 0.02 * height);
+}
+
 }  // namespace rilievo::testing

@@ -16,6 +16,7 @@
 namespace rilievo {
 namespace {
 
+using testing::expect_like_a_fresh_run;
 using testing::expect_relief_invariants;
 
 // A bust-like blob seen from the front: a sculpture with detail and back handles.
@@ -189,25 +190,47 @@ TEST(Pipeline, ResolveBetaReusesTheFactorization) {
   const Relief fresh = make_relief(mesh, ReliefParams{});
   EXPECT_LT((again.depth - fresh.depth).norm(), 1e-9 * (1.0 + fresh.depth.norm()));
 
+  // Nothing changed: the depth fit starts where the last one ended and needs no search.
+  EXPECT_NEAR(again.depth_fit_start, fresh.compression, 1e-12);
+  EXPECT_EQ(again.depth_solves, 0);
+
   // Another β: a new right-hand side on the kept factorization without guards; the active set
-  // is rebuilt from there, so the result is exactly a fresh solve's.
+  // is rebuilt from there and the depth fit starts from the last compression, so the result is a
+  // fresh run's within the depth search's tolerance, at the same height.
   const Eigen::VectorXd depth_before = again.depth;
+  const double compression_before = again.compression;
   const Relief& stronger = solver.resolve_beta(3.0);
   EXPECT_EQ(stronger.beta, 3.0);
+  EXPECT_NEAR(stronger.depth_fit_start, compression_before, 1e-12);
   EXPECT_GT((stronger.depth - depth_before).cwiseAbs().maxCoeff(), 1e-6);  // β took effect
   EXPECT_LE(solver.factorizations(), factored + again.guard_rounds + stronger.guard_rounds);  // not the unguarded one
   ReliefParams params;
   params.enhance.beta = 3.0;
   const Relief fresh_stronger = make_relief(mesh, params);
-  EXPECT_EQ(stronger.guards, fresh_stronger.guards);
-  EXPECT_LT((stronger.depth - fresh_stronger.depth).norm(), 1e-9 * (1.0 + fresh_stronger.depth.norm()));
+  expect_like_a_fresh_run(mesh, stronger, fresh_stronger);
+}
+
+TEST(Pipeline, TheReportSaysWhatEachStageLeftResident) {
+  // The solve stage factors the system and keeps the factorization for re-solves: tens of MB at
+  // 20k vertices, which the process holds from then on.
+  ReliefSolver solver(shapes::blob_with_vertices(20000), ReliefParams{});
+  const nlohmann::json memory = report_json(solver.relief())["memory"];
+  EXPECT_GT(memory["solve"]["kept_mb"].get<double>(), 0.1 * solver.memory_bytes() / 1e6);
+  EXPECT_GE(memory["quality"]["resident_mb"].get<double>(), memory["solve"]["kept_mb"].get<double>());
 }
 
 TEST(Pipeline, ReportCarriesEverySection) {
   const Mesh mesh = shapes::skeleton(1);
   const nlohmann::json report = report_json(make_relief(mesh, ReliefParams{}));
-  for (const char* key : {"input", "params", "handles", "quality", "seconds", "parts", "solve"})
+  for (const char* key : {"input", "params", "handles", "quality", "seconds", "memory", "parts", "solve"})
     EXPECT_TRUE(report.contains(key)) << key;
+  // Every stage timed says what the process held resident when it ended, and what it kept.
+  for (const auto& [stage, seconds] : report["seconds"].items()) {
+    if (stage == "total") continue;
+    ASSERT_TRUE(report["memory"].contains(stage)) << stage;
+    EXPECT_GT(report["memory"][stage]["resident_mb"].get<double>(), 1.0) << stage;
+    EXPECT_TRUE(std::isfinite(report["memory"][stage]["kept_mb"].get<double>())) << stage;
+  }
   EXPECT_EQ(report["input"]["vertices"], mesh.vertices.rows());
   EXPECT_EQ(report["params"]["beta"], 2.0);  // auto at α = 0.4
   EXPECT_GT(report["params"]["epsilon"].get<double>(), 0.0);
@@ -303,7 +326,7 @@ TEST(Pipeline, ResolveAlphaKeepsHandlesAndFactorization) {
   params.locate.alpha = 0.25;
   const Relief fresh = make_relief(mesh, params, handles);
   EXPECT_EQ(flatter.handles.attaching, handles.attaching);
-  EXPECT_LT((flatter.depth - fresh.depth).norm(), 1e-9 * (1.0 + fresh.depth.norm()));
+  expect_like_a_fresh_run(mesh, flatter, fresh);
   EXPECT_LT(flatter.quality.depth_ratio, make_relief(mesh, ReliefParams{}).quality.depth_ratio);
   // The matrix does not depend on α: only guard rounds may factor again.
   EXPECT_LE(solver.factorizations(), factored + flatter.guard_rounds);
@@ -344,8 +367,12 @@ TEST(Pipeline, ResolveHandlesMatchesAFreshRun) {
   ASSERT_NE(changed.back, solver.relief().handles.back);
   ASSERT_EQ(changed.back.size() + changed.attaching.size(),
             solver.relief().handles.back.size() + solver.relief().handles.attaching.size());
+  const int factored = solver.factorizations();
   const Relief& updated = solver.resolve_handles(changed);
   EXPECT_EQ(updated.handles.back, changed.back);
+  // Each factorization the edit cost is one the report says why of.
+  EXPECT_EQ(updated.factored_because.size(), static_cast<size_t>(solver.factorizations() - factored));
+  for (const std::string& reason : updated.factored_because) EXPECT_NE(reason.find("update would cost"), std::string::npos) << reason;
   const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
@@ -367,8 +394,12 @@ TEST(Pipeline, AFewEditedHandlesUpdateAKeptFactorization) {
   ReliefSolver solver(mesh, ReliefParams{});
   const HandleSets changed = edited(solver.relief().handles, solver.relief(), 1);
   const int factored = solver.factorizations();
+  // The first run says why it factored: nothing was kept yet.
+  ASSERT_EQ(solver.relief().factored_because.size(), static_cast<size_t>(factored));
+  EXPECT_EQ(solver.relief().factored_because.front().rfind("none kept", 0), 0u);
   const Relief& updated = solver.resolve_handles(changed);
   EXPECT_EQ(solver.factorizations(), factored);
+  EXPECT_TRUE(updated.factored_because.empty());
   const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
@@ -454,6 +485,33 @@ TEST(Pipeline, HiddenDepthGivesTheSeenFacesMoreOfTheModelAtTheSameDepth) {
   };
   EXPECT_GT(back_handle_shift(mesh, Eigen::Vector3d(0.5, 0.3, -0.8)), 1e-3);
   EXPECT_LT(back_handle_shift(skeleton, Eigen::Vector3d(0.0, 0.0, -1.0)), 1e-9);
+}
+
+}  // namespace
+}  // namespace rilievo
+
+namespace rilievo {
+namespace {
+
+TEST(Pipeline, ALiveReSolveStartsItsDepthFitWhereTheLastOneEnded) {
+  // The skeleton's attachment costs a third of its depth: a fresh run searches the compression
+  // from α; a re-solve at a nearby α starts from the last fit's compression per unit of α and
+  // needs fewer solves for the same height.
+  const Mesh mesh = shapes::skeleton(3);
+  ReliefSolver solver(mesh, with_method(Method::Paper, 0.35));
+  const Relief first = solver.relief();
+  ASSERT_GE(first.depth_solves, 1) << "the model no longer makes the search work";
+  EXPECT_EQ(first.depth_fit_start, 0.35);
+  for (const double alpha : {0.38, 0.33, 0.45}) {
+    SCOPED_TRACE(alpha);
+    const double last = solver.relief().compression, last_alpha = solver.relief().params.locate.alpha;
+    const Relief& live = solver.resolve_alpha(alpha, std::nullopt);
+    EXPECT_NEAR(live.depth_fit_start, last / last_alpha * alpha, 1e-12);
+    const Relief fresh = make_relief(mesh, with_method(Method::Paper, alpha), first.handles);
+    EXPECT_LT(live.depth_solves, fresh.depth_solves);
+    expect_like_a_fresh_run(mesh, live, fresh);
+    expect_relief_invariants(mesh, live);
+  }
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 // The parallel code gives what one thread gives: the enhancement's loops (from 50k vertices), the
 // cotangents and the bi-Laplacian's blocks, the analysis beside the other stages, the sparse
-// forward solves side by side. scripts/tsan.sh runs these under ThreadSanitizer as well.
+// forward solves side by side. scripts/tsan.sh runs these under ThreadSanitizer as well. And a run
+// takes the cores free, not those busy processes run on.
+#include "base/threads.hpp"
+
 #include <rilievo/relief.hpp>
 #include <rilievo/shapes.hpp>
 
@@ -10,7 +13,14 @@
 #include <omp.h>
 #endif
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <thread>
+#include <vector>
 
 namespace rilievo {
 namespace {
@@ -23,12 +33,13 @@ TEST(Threads, ParallelStagesGiveWhatOneThreadGives) {
   GTEST_SKIP() << "built without OpenMP: every loop already runs on one thread";
 #else
   const Mesh mesh = large_blob();
-  const Relief parallel = make_relief(mesh, ReliefParams{});
-  const int threads = omp_get_max_threads();
-  ASSERT_GT(threads, 1) << "this machine runs one thread: nothing parallel to compare";
-  omp_set_num_threads(1);
-  const Relief serial = make_relief(mesh, ReliefParams{});
-  omp_set_num_threads(threads);
+  ReliefParams params;
+  params.solve.threads = std::max(usable_cores(), 2);
+  const Relief parallel = make_relief(mesh, params);
+  EXPECT_EQ(parallel.threads, params.solve.threads);
+  params.solve.threads = 1;
+  const Relief serial = make_relief(mesh, params);
+  EXPECT_EQ(serial.threads, 1);
   // Static schedules split the same sums the same way: only the order of reductions may differ.
   EXPECT_LT((parallel.vertices - serial.vertices).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_EQ(parallel.handles.attaching, serial.handles.attaching);
@@ -56,6 +67,57 @@ TEST(Threads, SolversOnTwoThreadsAtOnceAgreeWithOneAlone) {
   EXPECT_LT((first.vertices - alone.vertices).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((second.vertices - second_alone.vertices).cwiseAbs().maxCoeff(), 1e-9);
 }
+
+TEST(Threads, CoresFreeAreTheCoresLessWhatOtherProcessesRun) {
+  // /proc/loadavg's running count holds this process's running threads too.
+  EXPECT_EQ(cores_free("0.02 0.10 0.12 1/126 3061\n", 1, 2), 2);
+  EXPECT_EQ(cores_free("2.44 2.98 2.48 3/130 3149\n", 1, 2), 1);  // two busy processes
+  EXPECT_EQ(cores_free("2.44 2.98 2.48 4/130 3149\n", 3, 4), 3);  // two of ours spinning, one other
+  EXPECT_EQ(cores_free("9.00 9.00 9.00 12/300 3149\n", 1, 8), 1);  // never none
+  EXPECT_EQ(cores_free("0.00 0.00 0.00 1/90 77\n", 0, 4), 4);      // the reader is one of ours
+  EXPECT_EQ(cores_free("", 1, 4), 4);  // a text that says nothing takes nothing away
+  EXPECT_EQ(cores_free("load", 1, 0), 1);
+}
+
+#ifdef _OPENMP
+TEST(Threads, BusyProcessesLeaveARunTheCoresTheyDoNotTake) {
+  // As many processes spinning as this process may use cores: the run takes one thread, and
+  // its budget leaves the thread counts as they were.
+  std::vector<pid_t> busy;
+  for (int k = 0; k < usable_cores(); ++k) {
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0)
+      for (volatile unsigned long spin = 0;; spin = spin + 1) {
+      }
+    busy.push_back(child);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the children are scheduled
+  const int free = cores_free_now();
+  const int before = omp_get_max_threads();
+  const Relief relief = make_relief(shapes::blob_with_vertices(2000), ReliefParams{});
+  const int after = omp_get_max_threads();
+  for (const pid_t child : busy) kill(child, SIGKILL);
+  for (const pid_t child : busy) waitpid(child, nullptr, 0);
+  EXPECT_EQ(free, 1);
+  EXPECT_EQ(relief.threads, 1);
+  EXPECT_EQ(after, before);
+  const int blas_before = blas_threads();
+  {
+    const ThreadBudget budget(3);
+    EXPECT_EQ(budget.threads(), 3);
+    EXPECT_EQ(omp_get_max_threads(), 3);
+    EXPECT_LE(blas_threads(), std::max(blas_before, 0));  // OpenBLAS's pool is never outgrown
+  }
+  EXPECT_EQ(omp_get_max_threads(), before);
+  EXPECT_EQ(blas_threads(), blas_before);
+  // Where OpenMP was held to one thread (OMP_NUM_THREADS=1, or by the caller), the cores free
+  // do not raise it.
+  omp_set_num_threads(1);
+  EXPECT_EQ(ThreadBudget(0).threads(), 1);
+  omp_set_num_threads(before);
+}
+#endif
 
 }  // namespace
 }  // namespace rilievo

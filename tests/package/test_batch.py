@@ -100,7 +100,10 @@ def test_a_local_cluster_of_two_makes_every_relief_and_reports_the_broken_file(t
         assert_complete(out, model)
     assert rows["set0/pair10.ply"]["parts"] == 2 * rows["set0/bumps10.obj"]["parts"] > 0
     with open(out / "set1/bumps14.report.json") as stream:
-        assert json.load(stream)["params"]["alpha"] == 0.5
+        report = json.load(stream)
+    assert report["params"]["alpha"] == 0.5
+    # Two models at a time share the cores: each engine takes its half, not every core.
+    assert report["solve"]["threads"] == max(1, os.cpu_count() // 2)
     assert totals["done"] == len(made) and totals["failed"] == 2
     assert f"{len(made)} made, 0 skipped (up to date), 2 failed" in run.stderr
     assert "failed broken.obj:" in run.stderr
@@ -121,7 +124,8 @@ def test_a_rerun_skips_everything_and_says_so_and_redoes_only_what_changed(tmp_p
     files = sorted(p for p in out.rglob("*") if p.is_file() and not p.name.startswith("summary"))
     before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in files}
 
-    again = batch(tmp_path / "in", out, "--workers", "2", "--alpha", "0.4", check=0)  # the default, spelled out
+    # The default spelled out, and threads, which make the same reliefs faster or slower.
+    again = batch(tmp_path / "in", out, "--workers", "2", "--alpha", "0.4", "--threads", "2", check=0)
     assert f"0 made, {len(models)} skipped (up to date), 0 failed" in again.stderr
     assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in files} == before
     assert [line["status"] for line in summary_of(out)["models"]] == ["skipped"] * len(models)

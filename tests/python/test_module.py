@@ -35,6 +35,10 @@ def test_relief_arrays_and_report():
     assert report["input"]["vertices"] == len(vertices)
     assert report["params"]["alpha"] == 0.5
     assert report["quality"]["front_cut"] == 0.0
+    assert 1 <= report["solve"]["threads"] <= len(os.sched_getaffinity(0))  # the cores free
+    one = _rilievo.make_relief(vertices, faces, alpha=0.5, threads=1)
+    assert one["report"]["solve"]["threads"] == 1
+    assert np.abs(one["vertices"] - relief["vertices"]).max() < 1e-9
 
 
 def test_faces_as_int32_and_handles_given():
@@ -50,6 +54,7 @@ def test_faces_as_int32_and_handles_given():
     ({"alpha": 2.0}, "alpha must be in (0, 1]"),
     ({"t": -1.0}, "t must be in [0, 1]"),
     ({"grid": 0}, "grid N must be in [1, 1000]"),
+    ({"threads": -1}, "the threads must be in [0, 1024]"),
     ({"view": (0, 0, 0)}, "view vector must be finite and non-zero"),
     ({"method": "magic"}, "unknown method 'magic'"),
     ({"colour": 1}, "unknown parameter 'colour'"),
@@ -76,13 +81,25 @@ def test_bad_meshes_raise_value_error():
         _rilievo.make_relief(vertices, faces, {"attaching": [len(vertices)]})
 
 
+def like_a_fresh_run(resolved, fresh):
+    """A re-solve's depth fit starts from the last compression: it ends within the search's
+    tolerance of a fresh run's, at the same height."""
+    height = fresh["depth"].max()
+    assert abs(resolved["depth"].max() - height) <= 1e-9 * height
+    assert abs(resolved["report"]["solve"]["compression"] - fresh["report"]["solve"]["compression"]) \
+        <= 0.02 * fresh["report"]["solve"]["compression"]
+    assert np.abs(resolved["depth"] - fresh["depth"]).max() <= 0.02 * height
+    return True
+
+
 def test_solver_resolves_beta_like_a_fresh_run():
     vertices, faces = bumps(30)
     solver = _rilievo.ReliefSolver(vertices, faces)
     factored = solver.factorizations
+    last = solver.relief()["report"]["solve"]["compression"]
     again = solver.resolve_beta(3.0)
-    fresh = _rilievo.make_relief(vertices, faces, beta=3.0)
-    assert np.allclose(again["depth"], fresh["depth"], atol=1e-9)
+    assert abs(again["report"]["solve"]["depth_fit_start"] - last) <= 1e-12
+    assert like_a_fresh_run(again, _rilievo.make_relief(vertices, faces, beta=3.0))
     assert solver.factorizations <= factored + again["report"]["solve"]["guard_rounds"]
 
 
@@ -91,8 +108,7 @@ def test_solver_resolves_alpha_with_the_same_handles():
     solver = _rilievo.ReliefSolver(vertices, faces)
     handles = {name: ids.tolist() for name, ids in solver.relief()["handles"].items()}
     flatter = solver.resolve_alpha(0.25)
-    fresh = _rilievo.make_relief(vertices, faces, handles, alpha=0.25)
-    assert np.allclose(flatter["depth"], fresh["depth"], atol=1e-9)
+    assert like_a_fresh_run(flatter, _rilievo.make_relief(vertices, faces, handles, alpha=0.25))
     with pytest.raises(ValueError, match="alpha"):
         solver.resolve_alpha(1.5)
 

@@ -35,7 +35,7 @@ struct BackHandleParams {
 // parts also tries when t is left to the run (pipeline.cpp).
 inline constexpr double paper_attach_threshold = 0.7;
 // The automatic hidden depth of a model of one part (EnhanceParams::hidden_depth); a model of
-// several keeps the paper's 1, where flattening what is hidden pulled parts out of place.
+// several keeps the paper's 1: there the same flattening cost the truck what the viewer saw.
 inline constexpr double one_part_hidden_depth = 0.2;
 inline constexpr double strict_attach_threshold = 0.3;
 struct AttachParams {
@@ -68,7 +68,8 @@ struct EnhanceParams {
   // flattened without inventing more. 0 lifts the limit (the paper's formula as written).
   double detail_limit = 1.0;
   // Below 1, what no viewer sees is compressed this many times as much as what is seen (never
-  // less than the compression beyond 1): its faces' target gradients and its handles' depths. A
+  // less than the compression beyond 1): its faces' target gradients, and on a model of one part
+  // its handles' depths (on one of several they hold parts on each other and stay put). A
   // seen face's target is never steeper than the model's. What is hidden gives its depth to what
   // is seen. 1 is the paper's, every face at the same compression; empty = auto (resolved_hidden_depth).
   std::optional<double> hidden_depth;
@@ -104,6 +105,9 @@ struct SolveParams {
   // A mesh whose estimated peak memory (resources.hpp) exceeds this is refused before any work;
   // 0 is the memory available when the run starts.
   double memory_limit_bytes = 0.0;
+  // The threads of the run's parallel loops and of its factorizations' BLAS; 0 is the cores free
+  // when the run (or a re-solve) starts: those it may use, less the tasks other processes run.
+  int threads = 0;
   SolveBackend backend = SolveBackend::Fast;
   LaplacianKind laplacian = LaplacianKind::Cotangent;
 };

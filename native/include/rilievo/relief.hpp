@@ -62,6 +62,8 @@ struct PartSummary {
 struct StageTime {
   std::string stage;
   double seconds = 0.0;
+  double resident_bytes = 0.0;  // the process's resident memory when the stage (last) ended
+  double kept_bytes = 0.0;      // what the stage left resident (−: gave back), over all its runs
 };
 
 struct Relief {
@@ -76,6 +78,7 @@ struct Relief {
   int guard_rounds = 0;
   double residual = 0.0;  // of the last solve's free rows, relative: checked below 1e-8
   double compression = 0.0;       // the compression the relief was solved at: α, or what gives α's depth
+  double depth_fit_start = 0.0;   // the compression the depth fit started from: α, or the last fit's on an α or β re-solve
   int depth_solves = 0;           // re-solves that search took
   double depth_correction = 1.0;  // the last < 1 % of the depth, closed by scaling
   double beta = 0.0;     // as resolved
@@ -88,6 +91,10 @@ struct Relief {
   Quality quality;
   std::vector<StageTime> seconds;
   double total_seconds = 0.0;
+  int threads = 1;  // the threads its last run or re-solve took (SolveParams::threads)
+  // Why each factorization of its last run or re-solve was made rather than an update of a kept
+  // one (a line each): their count is how many it made.
+  std::vector<std::string> factored_because;
 };
 
 // What a run would start from, without running it (--dry-run): counts, parts, depth extent and

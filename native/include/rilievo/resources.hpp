@@ -53,6 +53,9 @@ std::string gigabytes(double bytes);
 // MemAvailable from /proc/meminfo (physical memory where that is missing).
 double available_memory_bytes();
 
+// This process's resident memory now, from /proc/self/statm (0 where that is missing).
+double resident_memory_bytes();
+
 // Throws InputError naming the estimate when it exceeds `limit_bytes` (0: what is available now);
 // for a kept solid that does not fit, with the resolution that would.
 void check_memory(const RunEstimate& estimate, double limit_bytes = 0.0);

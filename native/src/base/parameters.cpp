@@ -147,7 +147,8 @@ std::vector<Parameter> make_table() {
     Parameter hidden = unset_means(
         ranged(described("hidden_depth", Kind::Number, "hidden depth", "Hidden depth", "", "shape", "",
                          "what no viewer sees is compressed to this times the compression of what is seen: below "
-                         "1 the hidden faces and handles flatten and give their depth to the seen ones, never "
+                         "1 the hidden faces (and on a model of one part its hidden handles) flatten and give their "
+                         "depth to the seen ones, never "
                          "steeper than the model; 1 = the paper's, every face alike; auto is 0.2 for a model of one "
                          "part, else 1"),
                0.0, 1.0),
@@ -260,6 +261,12 @@ std::vector<Parameter> make_table() {
     };
     add(advanced(memory));
   }
+  add(advanced(stored(ranged(described("threads", Kind::Integer, "the threads", "Threads", "", "solve", "",
+                                       "threads of the run's parallel loops and factorizations; 0 = the cores "
+                                       "free when it starts (those it may use less the tasks other processes "
+                                       "keep running), so that a busy machine is shared"),
+                             0.0, 1024.0),
+                      [](auto& run) -> auto& { return run.relief.solve.threads; })));
   {
     Parameter frame = described("frame", Kind::Choice, "frame", "Frame", "", "output", "",
                                 "relief: the plane at z = 0, the viewer at +z; input: mapped back into the input's "

@@ -103,6 +103,13 @@ double available_memory_bytes() {
   return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
+double resident_memory_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0.0, resident = 0.0;
+  if (!(statm >> pages >> resident)) return 0.0;
+  return resident * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
 void check_memory(const RunEstimate& estimate, double limit_bytes) {
   const bool given = limit_bytes > 0.0;
   const double limit = given ? limit_bytes : available_memory_bytes();

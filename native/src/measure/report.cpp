@@ -83,7 +83,11 @@ nlohmann::json report_json(const Relief& relief) {
   params["max_guard_rounds"] = relief.params.solve.max_guard_rounds;
 
   nlohmann::json seconds = {{"total", relief.total_seconds}};
-  for (const StageTime& stage : relief.seconds) seconds[stage.stage] = stage.seconds;
+  nlohmann::json memory = nlohmann::json::object();
+  for (const StageTime& stage : relief.seconds) {
+    seconds[stage.stage] = stage.seconds;
+    memory[stage.stage] = {{"resident_mb", stage.resident_bytes / 1e6}, {"kept_mb", stage.kept_bytes / 1e6}};
+  }
 
   return {
       {"input", input_json(relief.input)},
@@ -104,8 +108,12 @@ nlohmann::json report_json(const Relief& relief) {
         {"guard_rounds", relief.guard_rounds},
         {"residual", relief.residual},
         {"compression", relief.compression},
+        {"depth_fit_start", relief.depth_fit_start},
         {"depth_solves", relief.depth_solves},
-        {"depth_correction", relief.depth_correction}}},
+        {"depth_correction", relief.depth_correction},
+        {"threads", relief.threads},
+        {"factorizations", relief.factored_because.size()},
+        {"factored_because", relief.factored_because}}},
       {"quality",
        {{"measured", relief.quality.measured},
         {"mna_deg", relief.quality.mna_deg},
@@ -117,6 +125,7 @@ nlohmann::json report_json(const Relief& relief) {
         {"connection_stretch", relief.quality.connection_stretch},
         {"spikes", relief.quality.spikes}}},
       {"seconds", seconds},
+      {"memory", memory},
   };
 }
 

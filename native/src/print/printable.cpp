@@ -12,6 +12,7 @@
 #include "mesh/raster.hpp"
 #include "print/solid_plate.hpp"
 #include "base/stage.hpp"
+#include "base/threads.hpp"
 #include "print/terrain.hpp"
 #include "mesh/topology.hpp"
 #include "print/undercuts.hpp"
@@ -358,8 +359,10 @@ Printable make_printable(const Mesh& mesh, const ReliefParams& relief_params, co
   // the relief as made, and once more when the solid's thin parts are known.
   check_memory(estimate_printable(mesh, relief_params, print_params), relief_params.solve.memory_limit_bytes);
   const auto started = std::chrono::steady_clock::now();
+  const ThreadBudget budget(relief_params.solve.threads);  // the relief's and the solid's
   ReliefParams params = relief_params;
   params.output_frame = OutputFrame::Relief;
+  params.solve.threads = budget.threads();
   ReliefSolver solver(mesh, params, handles, progress);
   const Vertices& first = solver.relief().vertices;
   const double width = first.col(0).maxCoeff() - first.col(0).minCoeff();

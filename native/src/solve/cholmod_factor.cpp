@@ -1,5 +1,7 @@
 #include "solve/cholmod_factor.hpp"
 
+#include "base/threads.hpp"
+
 #include <cholmod.h>
 
 #include <algorithm>
@@ -7,11 +9,6 @@
 #include <new>
 #include <stdexcept>
 #include <string>
-
-extern "C" {
-void openblas_set_num_threads(int threads) __attribute__((weak));
-int openblas_get_num_threads() __attribute__((weak));
-}
 
 namespace rilievo {
 
@@ -166,27 +163,19 @@ namespace {
 // Runs OpenBLAS on the calling thread alone while it lives (where OpenBLAS is the BLAS). A solve
 // with one right-hand side hands OpenBLAS the factor's dense blocks one at a time: bound by
 // memory, they gain nothing from its threads, which then spin on the core the next parallel loop
-// wants. Factorizations keep all its threads.
+// wants. Factorizations keep the run's threads (threads.hpp).
 class SingleThreadedBlas {
  public:
-  SingleThreadedBlas() {
-    if (set_threads_ && get_threads_) {
-      threads_ = get_threads_();
-      set_threads_(1);
-    }
+  SingleThreadedBlas() : threads_(blas_threads()) {
+    if (threads_ > 0) set_blas_threads(1);
   }
   ~SingleThreadedBlas() {
-    if (threads_ > 0) set_threads_(threads_);
+    if (threads_ > 0) set_blas_threads(threads_);
   }
   SingleThreadedBlas(const SingleThreadedBlas&) = delete;
   SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
 
  private:
-  // OpenBLAS's own calls, null where another BLAS is loaded. They are weak references resolved
-  // when the library is loaded, among its own dependencies: a lookup in the process's global
-  // symbols would miss them when Python loads the module with its dependencies kept local.
-  static inline const auto set_threads_ = &openblas_set_num_threads;
-  static inline const auto get_threads_ = &openblas_get_num_threads;
   int threads_ = 0;
 };
 

@@ -7,6 +7,7 @@
 #endif
 
 #include <iterator>
+#include <sstream>
 
 namespace rilievo {
 
@@ -41,6 +42,7 @@ Eigen::VectorXd FactorizationCache::solve(const Eigen::VectorXd& rhs, const std:
                                           const Eigen::VectorXd& fixed_values) {
   if (!pending_) {
     ++factorizations_;
+    reasons_.push_back("the reference backend factors every solve");
     return reference_constrained_solve(system_, fixed, rhs, fixed_values);
   }
   constexpr size_t kept_factorizations = 3;
@@ -63,6 +65,16 @@ Eigen::VectorXd FactorizationCache::solve(const Eigen::VectorXd& rhs, const std:
   if (update_pays) {
     if (nearest != kept_.begin()) kept_.splice(kept_.end(), kept_, nearest);
   } else {
+    if (nearest == kept_.end()) {
+      reasons_.push_back("none kept (the first, or the links' weights changed the system)");
+    } else {
+      std::ostringstream reason;
+      reason.precision(3);
+      reason << "the fixed set differs from the nearest kept one's by " << distance << " vertices (" << unsolved
+             << " not solved for yet): an update would cost " << update_flops / shared.factor_flops()
+             << " times a factorization";
+      reasons_.push_back(reason.str());
+    }
     if (kept_.size() == kept_factorizations) kept_.erase(std::next(kept_.begin()));
     kept_.emplace_back(system_, shared, fixed);
     ++factorizations_;

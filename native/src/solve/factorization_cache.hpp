@@ -13,6 +13,8 @@
 #include <list>
 #include <memory>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace rilievo {
@@ -57,6 +59,8 @@ class FactorizationCache {
   // x with x[fixed[k]] = fixed_values[k] minimizing ½xᵀAx − bᵀx; `fixed` ascending and unique.
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed, const Eigen::VectorXd& fixed_values);
   int factorizations() const { return factorizations_; }
+  // Why each factorization since the last call was made rather than an update, a line each.
+  std::vector<std::string> take_reasons() { return std::exchange(reasons_, {}); }
   // After the system's values changed (its pattern did not): the analysis still holds.
   void forget_factorizations() { kept_.clear(); }
   // What it keeps: the analysis (once taken) and the kept factorizations with their updates.
@@ -72,6 +76,7 @@ class FactorizationCache {
   // recently used first.
   std::list<ConstrainedSystem> kept_;
   int factorizations_ = 0;
+  std::vector<std::string> reasons_;
 };
 
 }  // namespace rilievo

@@ -228,7 +228,8 @@ double ConstrainedSystem::bytes() const {
   for (const auto& column : schur_.columns) columns.insert(column.get());
   double bytes = factor_.bytes() + bytes_of(fixed_) + bytes_of(is_fixed_) + bytes_of(forwarded_) +
                  bytes_of(forwarded_from_) + bytes_of(schur_.unknowns) + bytes_of(schur_.gram) +
-                 bytes_of(schur_.balance) + bytes_of(schur_.balanced) + bytes_of(schur_.lu.matrixLU()) +
+                 bytes_of(schur_.balance) + bytes_of(schur_.balanced) +
+                 sizeof(double) * static_cast<double>(schur_.lu.rows() * schur_.lu.cols()) +  // 0 before any update
                  2.0 * static_cast<double>(schur_.lu.rows()) * sizeof(int);
   for (const CholmodFactor::SparseColumn* column : columns) bytes += bytes_of(*column);
   return bytes;

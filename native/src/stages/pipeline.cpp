@@ -17,6 +17,7 @@
 #include "measure/quality.hpp"
 #include "mesh/raster.hpp"
 #include "base/stage.hpp"
+#include "base/threads.hpp"
 #include "stages/surface.hpp"
 
 #include <rilievo/relief.hpp>
@@ -102,6 +103,7 @@ struct ReliefSolver::State {
   Solved solved;
   Relief relief;
   std::chrono::steady_clock::time_point started;
+  std::vector<std::string> factored_because;  // this run's or re-solve's, so far
 
   // The paper's stages (handles, attachment solve), which the compress and ams baselines skip.
   bool solves() const { return params.method != Method::Compress && params.method != Method::Ams; }
@@ -116,7 +118,9 @@ struct ReliefSolver::State {
   void locate_model();
   void select_handles(const std::optional<HandleSets>& given, double t);
   void choose_attach_threshold();
-  void deform_and_finish(Measure measured);  // what a change of α, β or handles redoes
+  // What a change of α, β or handles redoes, its solves starting from `start` (the compression).
+  void deform_and_finish(Measure measured, double start);
+  double resolve_start() const;  // where a re-solve's depth fit starts
   void compress_by(double factor);
   void set_targets();
   void enhance();
@@ -139,7 +143,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   relief.t = params.attach.t.value_or(paper_attach_threshold);
   if (solves() && !given && !params.attach.t && prepared.facts.input_parts.count > 1) return choose_attach_threshold();
   if (solves()) select_handles(given, relief.t);
-  deform_and_finish(Measure::Quality);
+  deform_and_finish(Measure::Quality, params.locate.alpha);
 }
 
 // The paper's t, tuned on models of one part, makes attaching points of the highest and lowest
@@ -156,7 +160,7 @@ void ReliefSolver::State::choose_attach_threshold() {
     Relief relief;
   };
   select_handles(std::nullopt, paper_attach_threshold);
-  deform_and_finish(Measure::Quality);
+  deform_and_finish(Measure::Quality, params.locate.alpha);
   Made paper{selected, solved, relief};
   relief.t = strict_attach_threshold;
   select_handles(std::nullopt, strict_attach_threshold);
@@ -165,7 +169,7 @@ void ReliefSolver::State::choose_attach_threshold() {
   const bool same_handles = strict_handles.back == paper_handles.back && strict_handles.attaching == paper_handles.attaching &&
                             strict_handles.connection == paper_handles.connection;
   if (!same_handles) {
-    deform_and_finish(Measure::Quality);
+    deform_and_finish(Measure::Quality, params.locate.alpha);
     const Quality &strict = relief.quality, &loose = paper.relief.quality;
     // Touching parts may end up to 5 % farther apart than ε (the tests' measure) before it counts.
     const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
@@ -178,6 +182,7 @@ void ReliefSolver::State::choose_attach_threshold() {
   solved = std::move(paper.solved);
   relief = std::move(paper.relief);
   relief.seconds = std::move(seconds);
+  relief.factored_because = factored_because;  // both runs'
   relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
 
@@ -283,8 +288,9 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given,
   });
 }
 
-void ReliefSolver::State::deform_and_finish(Measure measured) {
-  compress_by(params.locate.alpha);
+void ReliefSolver::State::deform_and_finish(Measure measured, double start) {
+  compress_by(solves() && params.locate.alpha_sets_depth ? start : params.locate.alpha);
+  relief.depth_fit_start = located.compression;
   if (solves()) {
     stage("targets", [&] { set_targets(); });
     stage("enhance", [&] { enhance(); });
@@ -372,8 +378,9 @@ void ReliefSolver::State::solve(bool depth_order) {
 // attachment moves the back onto the plane and takes the front with it, so the relief made at
 // compression α is shallower; the search solves again at other compressions (same handles, same
 // factorizations) until its height is within 1 %, and the rest is closed by scaling the depths
-// (the plane and the attaching points stay at 0). Always from α, so a re-solve ends where a
-// fresh run does.
+// (the plane and the attaching points stay at 0). A first run or a handle edit starts from α; a
+// Live re-solve (α, β) from where the last fit ended (resolve_start), which a small change leaves
+// within the tolerance or one step of it.
 void ReliefSolver::State::fit_depth() {
   const double target = params.locate.alpha * located.location.depth.maxCoeff();
   if (target > 0.0) {
@@ -394,6 +401,15 @@ void ReliefSolver::State::fit_depth() {
   // A compression that falls short even at its largest is not made up by stretching more.
   relief.depth_correction = std::clamp(target / std::max(solved.attachment.depth.maxCoeff(), 1e-300), 0.95, 1.05);
   solved.attachment.depth *= relief.depth_correction;
+}
+
+// The last fit's compression per unit of α, at the α asked: the height is nearly proportional to
+// the compression, and that ratio is what the handles and the enhancement make of it. What the
+// relief holds, not the location: of a model of several parts made at two t, the location is the
+// last one's and the relief the one kept.
+double ReliefSolver::State::resolve_start() const {
+  const double fitted = relief.params.locate.alpha > 0.0 ? relief.compression / relief.params.locate.alpha : 1.0;
+  return std::clamp(fitted * params.locate.alpha, 1e-3, DepthSearchParams{}.max_compression);
 }
 
 // At compress's height (α's depth, as the method's depth fit gives it), so that the two are
@@ -462,6 +478,11 @@ void ReliefSolver::State::finish() {
   std::vector<int> raised;
   for (const auto& [v, depth] : solved.attachment.raised) raised.push_back(v);
   relief.raised = prepared.surface.to_input(raised);
+  if (kept.factorizations) {
+    const std::vector<std::string> more = kept.factorizations->take_reasons();
+    factored_because.insert(factored_because.end(), more.begin(), more.end());
+  }
+  relief.factored_because = factored_because;
   relief.guard_rounds = solved.attachment.rounds;
   relief.residual = solved.attachment.residual;
   relief.compression = located.compression;
@@ -489,6 +510,8 @@ ReliefSolver::ReliefSolver(const Mesh& mesh, const ReliefParams& params, const s
     state_->mesh = mesh;
     state_->params = params;
     state_->progress = progress;
+    const ThreadBudget budget(params.solve.threads);
+    state_->relief.threads = budget.threads();
     state_->run(handles);
   } catch (...) {
     rethrow_named("making the relief", estimate_run(mesh.vertices.rows()).peak_bytes);
@@ -552,8 +575,11 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.params = changed;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
+  s.factored_because.clear();
   try {
-    s.deform_and_finish(measure);
+    const ThreadBudget budget(s.params.solve.threads);
+    s.relief.threads = budget.threads();
+    s.deform_and_finish(measure, s.resolve_start());
   } catch (...) {
     rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
   }
@@ -564,9 +590,14 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   State& s = *state_;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
+  s.factored_because.clear();
   try {
+    const ThreadBudget budget(s.params.solve.threads);
+    s.relief.threads = budget.threads();
     if (s.solves()) s.select_handles(handles, s.relief.t);
-    s.deform_and_finish(measure);
+    // From α, as a fresh run with these handles: an edit is replayed headless from the report's
+    // handles, and gives the same relief.
+    s.deform_and_finish(measure, s.params.locate.alpha);
   } catch (...) {
     rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
   }
@@ -577,6 +608,7 @@ const Relief& ReliefSolver::measure_quality() {
   State& s = *state_;
   if (s.relief.quality.measured) return s.relief;
   const auto begin = std::chrono::steady_clock::now();
+  const ThreadBudget budget(s.params.solve.threads);
   s.stage("quality", [&] { s.measure(); });
   s.relief.total_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   return s.relief;

@@ -81,13 +81,26 @@ def parser():
     return commands
 
 
+def engine_threads(arguments):
+    """The threads each engine takes when --threads is not given: on a local cluster the cores
+    shared among the models made at a time (its engines would otherwise each start on every
+    core, and wait on each other's); on a scheduler's, what each engine finds free (None)."""
+    if arguments.scheduler:
+        return None
+    return max(1, os.cpu_count() // (arguments.workers or os.cpu_count()))
+
+
 def job_from(arguments):
     """The run's Job: the folders, the parameters given as the rilievo command's options, and
-    every parameter's value (the table's default where none was given) for the content key."""
+    every parameter's value (the table's default where none was given) for the content key, but
+    the threads, which change how fast a relief is made, not the relief."""
     settings, options = {}, []
+    if arguments.threads is None and engine_threads(arguments) is not None:
+        options += ["--threads", str(engine_threads(arguments))]
     for parameter in parameters():
         given = getattr(arguments, parameter["name"])
-        settings[parameter["name"]] = parameter["default"] if given is None else given
+        if parameter["name"] != "threads":
+            settings[parameter["name"]] = parameter["default"] if given is None else given
         if given is None:
             continue
         if parameter["kind"] == "switch":
