@@ -495,8 +495,8 @@ namespace {
 
 TEST(Pipeline, ALiveReSolveStartsItsDepthFitWhereTheLastOneEnded) {
   // The skeleton's attachment costs a third of its depth: a fresh run searches the compression
-  // from α; a re-solve at a nearby α starts from the last fit's compression per unit of α and
-  // needs fewer solves for the same height.
+  // from α; a re-solve at a nearby α starts where the last fit's solves put its height, and needs
+  // fewer solves for the same height; at the same α (another β), where the last fit ended.
   const Mesh mesh = shapes::skeleton(3);
   ReliefSolver solver(mesh, with_method(Method::Paper, 0.35));
   const Relief first = solver.relief();
@@ -504,9 +504,8 @@ TEST(Pipeline, ALiveReSolveStartsItsDepthFitWhereTheLastOneEnded) {
   EXPECT_EQ(first.depth_fit_start, 0.35);
   for (const double alpha : {0.38, 0.33, 0.45}) {
     SCOPED_TRACE(alpha);
-    const double last = solver.relief().compression, last_alpha = solver.relief().params.locate.alpha;
     const Relief& live = solver.resolve_alpha(alpha, std::nullopt);
-    EXPECT_NEAR(live.depth_fit_start, last / last_alpha * alpha, 1e-12);
+    EXPECT_GT(live.depth_fit_start, alpha);  // the attachment's cost, known from the last fit
     const Relief fresh = make_relief(mesh, with_method(Method::Paper, alpha), first.handles);
     EXPECT_LT(live.depth_solves, fresh.depth_solves);
     expect_like_a_fresh_run(mesh, live, fresh);

@@ -8,7 +8,7 @@ namespace rilievo {
 
 DepthSearch search_compression(const std::function<double(double)>& height, double start, double start_height,
                                double target, const DepthSearchParams& params) {
-  DepthSearch search{start, start_height, 0};
+  DepthSearch search{start, start_height, 0, {{start, start_height}}};
   double c = start, f = start_height - target;
   double low = 0.0, f_low = -target, high = params.max_compression;
   std::optional<double> f_high;
@@ -32,17 +32,32 @@ DepthSearch search_compression(const std::function<double(double)>& height, doub
     c = next;
     f = height(c) - target;
     ++search.solves;
+    search.samples.push_back({c, f + target});
     if (std::abs(f) < std::abs(best_f)) best_c = c, best_f = f;
   }
   // Where the active set makes the height jump, the last step may be farther than an earlier one.
   if (best_c != c) {
     f = height(best_c) - target;
     ++search.solves;
+    search.samples.push_back({best_c, f + target});
     c = best_c;
   }
   search.compression = c;
   search.height = f + target;
   return search;
+}
+
+double predict_compression(std::vector<DepthSample> samples, double target) {
+  samples.push_back({0.0, 0.0});
+  std::sort(samples.begin(), samples.end(), [](const DepthSample& a, const DepthSample& b) { return a.compression < b.compression; });
+  for (size_t k = 0; k + 1 < samples.size(); ++k) {
+    const DepthSample &low = samples[k], &high = samples[k + 1];
+    if (low.height <= target && target <= high.height && high.height > low.height)
+      return low.compression + (target - low.height) * (high.compression - low.compression) / (high.height - low.height);
+  }
+  const DepthSample& highest = *std::max_element(
+      samples.begin(), samples.end(), [](const DepthSample& a, const DepthSample& b) { return a.height < b.height; });
+  return highest.height > 0.0 ? highest.compression * target / highest.height : 0.0;
 }
 
 }  // namespace rilievo

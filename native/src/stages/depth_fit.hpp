@@ -3,6 +3,7 @@
 // (α sets the relief's depth to what `compress` gives at that α, whatever the attachment does)
 // and by the exact depths of Ready to make.
 #include <functional>
+#include <vector>
 
 namespace rilievo {
 
@@ -12,10 +13,16 @@ struct DepthSearchParams {
   double max_compression = 2.0;  // the largest compression tried (beyond 1 the model is deepened before attaching)
 };
 
+struct DepthSample {
+  double compression = 0.0;
+  double height = 0.0;  // of the relief solved at that compression
+};
+
 struct DepthSearch {
   double compression = 0.0;  // the last one solved at
   double height = 0.0;       // its relief's height above the plane
   int solves = 0;            // re-solves it took
+  std::vector<DepthSample> samples;  // the start's and every re-solve's, in the order solved
 };
 
 // Regula falsi with the Illinois step on f(c) = height(c) − target inside a bracket that falls
@@ -27,5 +34,11 @@ struct DepthSearch {
 // compression whose height came nearest.
 DepthSearch search_compression(const std::function<double(double)>& height, double start, double start_height,
                                double target, const DepthSearchParams& params);
+
+// Where an earlier search's samples put `target`: linear between the first two of them, in order
+// of compression, whose heights bracket it (the plane, height 0 at compression 0, is one), and in
+// proportion to the highest beyond them all. A later search at another target starts there
+// rather than from scratch.
+double predict_compression(std::vector<DepthSample> samples, double target);
 
 }  // namespace rilievo

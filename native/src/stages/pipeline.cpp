@@ -84,6 +84,9 @@ struct Solved {
   Divergences divergences;
   Eigen::VectorXd rhs;
   Attachment attachment;  // for the compress baseline, its cut depths alone
+  // The depth fit's solves since the handles were chosen (the last few), which a Live re-solve
+  // starts from.
+  std::vector<DepthSample> depth_samples;
 };
 
 // What a run keeps: what it was given, each stage's result, the kept solver, the relief. Every
@@ -244,6 +247,7 @@ const Pairs& ReliefSolver::State::pairs() {
 }
 
 void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given, double t) {
+  solved.depth_samples.clear();  // of other handles
   if (given) {
     stage("handles", [&] {
       selected.handles = surface_handles(*given, prepared.surface, static_cast<int>(mesh.vertices.rows()));
@@ -394,6 +398,12 @@ void ReliefSolver::State::fit_depth() {
         },
         located.compression, solved.attachment.depth.maxCoeff(), target, DepthSearchParams{});
     relief.depth_solves = search.solves;
+    // Kept across Live re-solves: another β or α moves the height at each compression only a
+    // little, and more solves bracket more heights.
+    std::vector<DepthSample>& kept_samples = solved.depth_samples;
+    kept_samples.insert(kept_samples.end(), search.samples.begin(), search.samples.end());
+    constexpr size_t kept_at_most = 16;
+    if (kept_samples.size() > kept_at_most) kept_samples.erase(kept_samples.begin(), kept_samples.end() - kept_at_most);
   }
   const Attachment searched = std::move(solved.attachment);
   solved.attachment = attach(*kept.factorizations, *kept.system, solved.rhs, solved.constraints, located.location, attach_options(true), &searched);
@@ -403,13 +413,17 @@ void ReliefSolver::State::fit_depth() {
   solved.attachment.depth *= relief.depth_correction;
 }
 
-// The last fit's compression per unit of α, at the α asked: the height is nearly proportional to
-// the compression, and that ratio is what the handles and the enhancement make of it. What the
-// relief holds, not the location: of a model of several parts made at two t, the location is the
-// last one's and the relief the one kept.
+// At the same α (another β), where the last fit ended: the height asked is the same. At another,
+// where the solves since the handles were chosen put the new height: the height is far from proportional to the
+// compression on some models (the horse's grows from 0.87 to 1.38 for a third more height), so
+// from those solves rather than in proportion to the last one. What the relief and its solve
+// hold, not the location: of a model of several parts made at two t, the location is the last
+// one's and the relief the one kept.
 double ReliefSolver::State::resolve_start() const {
-  const double fitted = relief.params.locate.alpha > 0.0 ? relief.compression / relief.params.locate.alpha : 1.0;
-  return std::clamp(fitted * params.locate.alpha, 1e-3, DepthSearchParams{}.max_compression);
+  if (solved.depth_samples.empty()) return params.locate.alpha;
+  if (params.locate.alpha == relief.params.locate.alpha) return relief.compression;
+  const double target = params.locate.alpha * located.location.depth.maxCoeff();
+  return std::clamp(predict_compression(solved.depth_samples, target), 1e-3, DepthSearchParams{}.max_compression);
 }
 
 // At compress's height (α's depth, as the method's depth fit gives it), so that the two are
