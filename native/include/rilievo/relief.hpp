@@ -78,7 +78,7 @@ struct Relief {
   int guard_rounds = 0;
   double residual = 0.0;  // of the last solve's free rows, relative: checked below 1e-8
   double compression = 0.0;       // the compression the relief was solved at: α, or what gives α's depth
-  double depth_fit_start = 0.0;   // the compression the depth fit started from: α, or the last fit's on an α or β re-solve
+  double depth_fit_start = 0.0;   // the compression the depth fit started from: α, or on an α or β re-solve where earlier fits put its height
   int depth_solves = 0;           // re-solves that search took
   double depth_correction = 1.0;  // the last < 1 % of the depth, closed by scaling
   double beta = 0.0;     // as resolved

@@ -14,7 +14,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace rilievo {
@@ -59,8 +58,10 @@ class FactorizationCache {
   // x with x[fixed[k]] = fixed_values[k] minimizing ½xᵀAx − bᵀx; `fixed` ascending and unique.
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs, const std::vector<int>& fixed, const Eigen::VectorXd& fixed_values);
   int factorizations() const { return factorizations_; }
-  // Why each factorization since the last call was made rather than an update, a line each.
-  std::vector<std::string> take_reasons() { return std::exchange(reasons_, {}); }
+  // Why each factorization since forget_reasons() (or the first) was made rather than an update,
+  // a line each.
+  const std::vector<std::string>& reasons() const { return reasons_; }
+  void forget_reasons() { reasons_.clear(); }
   // After the system's values changed (its pattern did not): the analysis still holds.
   void forget_factorizations() { kept_.clear(); }
   // What it keeps: the analysis (once taken) and the kept factorizations with their updates.

@@ -106,11 +106,14 @@ struct ReliefSolver::State {
   Solved solved;
   Relief relief;
   std::chrono::steady_clock::time_point started;
-  std::vector<std::string> factored_because;  // this run's or re-solve's, so far
 
   // The paper's stages (handles, attachment solve), which the compress and ams baselines skip.
   bool solves() const { return params.method != Method::Compress && params.method != Method::Ams; }
   bool links_parts() const { return solves() && params.connect.enabled && params.method != Method::AttachOnly; }
+  // This run's or re-solve's factorizations, why each was made (FactorizationCache::reasons).
+  std::vector<std::string> factored_because() const {
+    return kept.factorizations ? kept.factorizations->reasons() : std::vector<std::string>{};
+  }
   template <typename Work>
   void stage(const std::string& name, Work&& work) {
     run_stage(name, progress, estimate_run(mesh.vertices.rows()).peak_bytes, relief.seconds, work);
@@ -185,7 +188,7 @@ void ReliefSolver::State::choose_attach_threshold() {
   solved = std::move(paper.solved);
   relief = std::move(paper.relief);
   relief.seconds = std::move(seconds);
-  relief.factored_because = factored_because;  // both runs'
+  relief.factored_because = factored_because();  // both runs'
   relief.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
 
@@ -383,8 +386,8 @@ void ReliefSolver::State::solve(bool depth_order) {
 // compression α is shallower; the search solves again at other compressions (same handles, same
 // factorizations) until its height is within 1 %, and the rest is closed by scaling the depths
 // (the plane and the attaching points stay at 0). A first run or a handle edit starts from α; a
-// Live re-solve (α, β) from where the last fit ended (resolve_start), which a small change leaves
-// within the tolerance or one step of it.
+// Live re-solve (α, β) from where the earlier fits' solves put its height (resolve_start), which
+// a small change leaves within the tolerance or one step of it.
 void ReliefSolver::State::fit_depth() {
   const double target = params.locate.alpha * located.location.depth.maxCoeff();
   if (target > 0.0) {
@@ -414,11 +417,11 @@ void ReliefSolver::State::fit_depth() {
 }
 
 // At the same α (another β), where the last fit ended: the height asked is the same. At another,
-// where the solves since the handles were chosen put the new height: the height is far from proportional to the
-// compression on some models (the horse's grows from 0.87 to 1.38 for a third more height), so
-// from those solves rather than in proportion to the last one. What the relief and its solve
-// hold, not the location: of a model of several parts made at two t, the location is the last
-// one's and the relief the one kept.
+// where the solves since the handles were chosen put the new height: the height is far from
+// proportional to the compression on some models (the horse's grows from 0.87 to 1.38 for a third
+// more height), so from those solves rather than in proportion to the last one. What the relief
+// and its solve hold, not the location: of a model of several parts made at two t, the location
+// is the last one's and the relief the one kept.
 double ReliefSolver::State::resolve_start() const {
   if (solved.depth_samples.empty()) return params.locate.alpha;
   if (params.locate.alpha == relief.params.locate.alpha) return relief.compression;
@@ -492,11 +495,7 @@ void ReliefSolver::State::finish() {
   std::vector<int> raised;
   for (const auto& [v, depth] : solved.attachment.raised) raised.push_back(v);
   relief.raised = prepared.surface.to_input(raised);
-  if (kept.factorizations) {
-    const std::vector<std::string> more = kept.factorizations->take_reasons();
-    factored_because.insert(factored_because.end(), more.begin(), more.end());
-  }
-  relief.factored_because = factored_because;
+  relief.factored_because = factored_because();
   relief.guard_rounds = solved.attachment.rounds;
   relief.residual = solved.attachment.residual;
   relief.compression = located.compression;
@@ -589,7 +588,7 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   s.params = changed;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
-  s.factored_because.clear();
+  if (s.kept.factorizations) s.kept.factorizations->forget_reasons();
   try {
     const ThreadBudget budget(s.params.solve.threads);
     s.relief.threads = budget.threads();
@@ -604,7 +603,7 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   State& s = *state_;
   s.started = std::chrono::steady_clock::now();
   s.relief.seconds.clear();
-  s.factored_because.clear();
+  if (s.kept.factorizations) s.kept.factorizations->forget_reasons();
   try {
     const ThreadBudget budget(s.params.solve.threads);
     s.relief.threads = budget.threads();
