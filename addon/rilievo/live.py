@@ -106,8 +106,11 @@ def measure_live_quality():
 
 
 def store_report(context, obj, report):
-    """The run's figures on the relief object and in the panel; returns the panel's summary."""
-    obj["rilievo_report"] = core.stored({key: report[key] for key in ("input", "parts", "quality", "seconds")})
+    """The run's figures on the relief object and in the panel; returns the panel's summary. With
+    them, the compression the relief was made at, where Re-solve starts its depth fit."""
+    kept = {key: report[key] for key in ("input", "parts", "quality", "seconds")}
+    kept["solve"] = {key: report["solve"][key] for key in ("compression", "depth_fit_start")}
+    obj["rilievo_report"] = core.stored(kept)
     figures = core.summary(report)
     context.scene.rilievo.last_summary = core.stored(figures)
     return figures

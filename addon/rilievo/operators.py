@@ -117,6 +117,11 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         settings.record()
         request = Request(source, vertices, triangles, params)
         request.handles = bridge.read_groups(relief)
+        made = json.loads(relief["rilievo_report"]).get("solve") if "rilievo_report" in relief else None
+        if made is not None and stored.get("alpha") == params.get("alpha"):
+            # Where the relief was made, as its kept solver would start: an edit moves the height
+            # little, and the search has nothing or a step to do.
+            request.handles["depth_fit_start"] = made["compression"]
         request.relief_name = relief.name
         kept = live.LIVE_SOLVERS.pop(relief.get("rilievo_solver"), None)
         if kept is not None and core.stored(kept.params) == core.stored(params):

@@ -133,7 +133,9 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
           },
           py::arg("handles"), py::arg("measure") = true,
           "Re-solve with edited handle sets (a dict like make_relief's), keeping alpha and beta: a few "
-          "handles added or removed update a kept factorization instead of factoring again.")
+          "handles added or removed update a kept factorization instead of factoring again. The depth fit "
+          "starts at the dict's 'depth_fit_start' if given, else where the relief it edits was made "
+          "(report['solve']['depth_fit_start'] says where; make_relief given it makes the same relief).")
       .def(
           "measure_quality",
           [](ReliefSolver& solver) {

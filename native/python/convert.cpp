@@ -34,6 +34,12 @@ std::optional<HandleSets> handles_from(const py::object& handles) {
   read("back", result.back);
   read("attaching", result.attaching);
   read("connection", result.connection);
+  if (sets.contains("depth_fit_start") && !sets["depth_fit_start"].is_none()) {
+    const py::object start = sets["depth_fit_start"];
+    if (py::isinstance<py::bool_>(start) || !(py::isinstance<py::float_>(start) || py::isinstance<py::int_>(start)))
+      throw InputError("the handles' depth_fit_start must be a number");
+    result.depth_fit_start = start.cast<double>();
+  }
   return result;
 }
 

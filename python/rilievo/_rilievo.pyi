@@ -5,7 +5,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Vector3 = Tuple[float, float, float] | Sequence[float]
-HandleInput = Mapping[str, Sequence[int] | NDArray[np.integer[Any]]]
+# The sets by name ('back', 'attaching', 'connection'), and optionally 'depth_fit_start': a float.
+HandleInput = Mapping[str, Sequence[int] | NDArray[np.integer[Any]] | float]
 
 
 class CancelFlag(Protocol):

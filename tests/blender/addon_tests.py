@@ -422,13 +422,18 @@ def _(args):
     taken = set().union(*(group_members(relief, g) for g in ("rilievo_back", "rilievo_attach", "rilievo_connect")))
     relief.vertex_groups["rilievo_back"].add([next(v for v in range(len(relief.data.vertices)) if v not in taken)],
                                             1.0, "REPLACE")
+    made_at = json.loads(relief["rilievo_report"])["solve"]["compression"]
     assert bpy.ops.rilievo.resolve() == {"FINISHED"}
     assert live.LIVE_SOLVERS[relief["rilievo_solver"]].solver is kept, "Re-solve did not use the kept solver"
     updated = world_vertices(relief)
     assert not np.allclose(updated, after), "the edited handle changed nothing"
+    # The edit's depth fit started where the relief it edits was made, not at α.
+    edited_at = json.loads(relief["rilievo_report"])["solve"]
+    assert edited_at["depth_fit_start"] == made_at != 0.25, edited_at
     settings.live = False  # lets the kept solvers go: the next Re-solve starts afresh
     assert not live.LIVE_SOLVERS
     assert bpy.ops.rilievo.resolve() == {"FINISHED"}  # the same handles and α 0.25, solved afresh
+    assert json.loads(relief["rilievo_report"])["solve"]["depth_fit_start"] == edited_at["compression"]
     assert np.allclose(world_vertices(relief), updated, atol=1e-5), "the kept solver and a fresh solve disagree"
 
 

@@ -172,6 +172,35 @@ TEST_F(Cli, HandleFilesNamingMissingVerticesAreRefused) {
   write_text("none.json", R"({"something": []})");
   expect_refused(io + " --handles " + path("none.json"), "none of");
   expect_refused(io + " --handles " + path("absent.json"), "cannot open");
+  for (const char* start : {"0", "-0.5", "2.5", "\"far\"", "1e300"}) {
+    write_text("start.json", std::string(R"({"attaching": [0], "depth_fit_start": )") + start + "}");
+    expect_refused(io + " --handles " + path("start.json"), "depth_fit_start");
+  }
+}
+
+// A report's handles make its relief again, wherever its depth fit started (a Live re-solve's or
+// an edit's start is not α): `--handles REPORT` starts where the report says.
+TEST_F(Cli, AReportsHandlesStartTheDepthFitWhereItsStarted) {
+  ASSERT_EQ(run(path("skeleton.obj") + " " + path("first.obj") + " --quiet --report " + path("first.json")).exit_code, 0);
+  nlohmann::json report = nlohmann::json::parse(std::ifstream(path("first.json")));
+  // Where a run given this file as its handles started its depth fit.
+  const auto started_with = [&](const nlohmann::json& handles) {
+    write_text("given.json", handles.dump());
+    const CliRun result = run(path("skeleton.obj") + " " + path("again.obj") + " --quiet --handles " + path("given.json") +
+                              " --report " + path("again.json"));
+    EXPECT_EQ(result.exit_code, 0) << result.stderr_text;
+    return nlohmann::json::parse(std::ifstream(path("again.json")))["solve"]["depth_fit_start"].get<double>();
+  };
+  EXPECT_EQ(report["solve"]["depth_fit_start"].get<double>(), 0.4);  // a first run's: α
+  EXPECT_EQ(started_with(report), 0.4);
+  report["solve"]["depth_fit_start"] = 0.9;
+  EXPECT_EQ(started_with(report), 0.9);
+  // Its own handles object may say it too; without a start, a run starts from α.
+  nlohmann::json sets = report["handles"];
+  sets["depth_fit_start"] = 1.1;
+  EXPECT_EQ(started_with(sets), 1.1);
+  sets.erase("depth_fit_start");
+  EXPECT_EQ(started_with(sets), 0.4);
 }
 
 TEST_F(Cli, FailureLeavesAnExistingOutputUntouched) {

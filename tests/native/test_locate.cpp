@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <stdexcept>
 #include <vector>
 
 namespace rilievo {
@@ -265,6 +266,55 @@ TEST(StageLocate, RayVisibilityFindsTinyFacesInFront) {
   EXPECT_NEAR(seen_front, 0.5 * static_cast<double>(n), 0.06 * static_cast<double>(n));
 }
 
+// A face grid depends on x and y alone: made once for the model, it answers the ray casts of
+// every relief of it (the same x and y, other depths) as a grid made for that relief does. On a
+// figure of overlapping parts, above the size where the cells are sorted on both cores.
+TEST(StageLocate, FaceGridMadeOnceAnswersEveryReliefLikeItsOwn) {
+  const Mesh model = shapes::figure(5);
+  ASSERT_GE(model.faces.rows(), 50'000);
+  const Vertices positions = normalized(model);
+  const FaceGrid once = face_grid(positions, model.faces);
+  std::vector<Vertices> reliefs(3, positions);
+  reliefs[0].col(2) *= 0.3;                             // compressed
+  reliefs[1].col(2) = -positions.col(2);                // turned over: the back is in front
+  for (Eigen::Index v = 0; v < positions.rows(); ++v)  // squashed unevenly: the depth order changes
+    reliefs[2](v, 2) = std::sin(7.0 * positions(v, 0)) * std::abs(positions(v, 2));
+  const std::vector<std::uint8_t> every(static_cast<size_t>(positions.rows()), 1);
+  for (size_t k = 0; k < reliefs.size(); ++k) {
+    const Vertices& relief = reliefs[k];
+    const FaceGrid own = face_grid(relief, model.faces);
+    for (const Facing facing : {Facing::Front, Facing::Back}) {
+      const auto shared = visible_by_rays(relief, model.faces, 1e-5, facing, once);
+      EXPECT_EQ(shared, visible_by_rays(relief, model.faces, 1e-5, facing, own)) << k;
+      const long seen = std::count(shared.begin(), shared.end(), 1);
+      EXPECT_GT(seen, positions.rows() / 10) << k;  // a real answer, not all hidden
+      EXPECT_LT(seen, positions.rows()) << k;       // nor all seen: the parts hide each other
+    }
+    const Cover shared = highest_cover(relief, model.faces, every, once), fresh = highest_cover(relief, model.faces, every, own);
+    EXPECT_EQ(shared.face, fresh.face) << k;
+    EXPECT_TRUE(shared.height.cwiseEqual(fresh.height).all()) << k;
+    // And as every face tested in turn says, at every 97th vertex.
+    for (Eigen::Index v = 0; v < relief.rows(); v += 97) {
+      double highest = -std::numeric_limits<double>::infinity();
+      for (Eigen::Index f = 0; f < model.faces.rows(); ++f) {
+        if ((model.faces.row(f).array() == v).any()) continue;
+        const Eigen::Vector2d a = relief.row(model.faces(f, 0)).head<2>(), b = relief.row(model.faces(f, 1)).head<2>(),
+                              c = relief.row(model.faces(f, 2)).head<2>();
+        if (std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) < 1e-300) continue;  // edge-on: no ray meets it
+        const Eigen::Vector3d w = barycentric_xy(relief, model.faces, static_cast<int>(f), relief(v, 0), relief(v, 1));
+        if (!w.allFinite() || w.minCoeff() < -1e-9) continue;
+        highest = std::max(highest, w[0] * relief(model.faces(f, 0), 2) + w[1] * relief(model.faces(f, 1), 2) +
+                                        w[2] * relief(model.faces(f, 2), 2));
+      }
+      if (std::isinf(highest)) EXPECT_EQ(shared.height[v], highest) << k << " " << v;  // nothing over it
+      else EXPECT_NEAR(shared.height[v], highest, 1e-12) << k << " " << v;
+    }
+  }
+  // A grid of another mesh is refused, not read past its end.
+  const Mesh other = shapes::icosphere(2);
+  EXPECT_THROW(visible_by_rays(normalized(other), other.faces, 1e-5, Facing::Front, once), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rilievo
 
@@ -284,9 +334,10 @@ Mesh two_layers(double upper_z) {
 
 TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesOrIsFarAboveAndRaiseTheRest) {
   const Mesh mesh = two_layers(0.1);
+  const FaceGrid grid = face_grid(mesh.vertices, mesh.faces);  // x and y alone: the same for every depth below
   // Vertex 0 was seen; the upper face, seen by nobody, now covers it by 0.1: it goes down.
   std::vector<std::uint8_t> seen = {1, 1, 1, 0, 0, 0};
-  DepthOrderPins pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0);
+  DepthOrderPins pins = depth_order_pins(mesh.vertices, mesh.faces, grid, seen, {}, 1e-5, 1e-3, 1.0);
   EXPECT_EQ(pins.hidden, 3);  // all three lower corners lie under the upper face
   ASSERT_EQ(pins.pins.size(), 3u);
   for (const auto& [v, depth] : pins.pins) {
@@ -295,23 +346,23 @@ TEST(StageLocate, DepthOrderPinsLowerWhatNoOneSeesOrIsFarAboveAndRaiseTheRest) {
   }
   // Seen, the upper face stays where it is and the lower vertices rise above it.
   seen = {1, 1, 1, 1, 1, 1};
-  pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0);
+  pins = depth_order_pins(mesh.vertices, mesh.faces, grid, seen, {}, 1e-5, 1e-3, 1.0);
   std::map<int, double> at(pins.pins.begin(), pins.pins.end());
   for (int v = 0; v < 3; ++v) EXPECT_NEAR(at.at(v), 0.1 + 1e-3, 1e-12) << v;
   for (int v = 3; v < 6; ++v) EXPECT_NEAR(at.at(v), 0.1, 1e-12) << v;
   // Not raised by more than allowed: too far below the seen face, the face goes down instead,
   // unless it touches another part.
-  pins = depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05);
+  pins = depth_order_pins(mesh.vertices, mesh.faces, grid, seen, {}, 1e-5, 1e-3, 0.05);
   ASSERT_EQ(pins.pins.size(), 3u);
   for (const auto& [v, depth] : pins.pins) {
     EXPECT_GE(v, 3);
     EXPECT_NEAR(depth, 0.1 - 0.1 - 1e-3, 1e-12);
   }
-  EXPECT_TRUE(depth_order_pins(mesh.vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 0.05, {4}).pins.empty());
+  EXPECT_TRUE(depth_order_pins(mesh.vertices, mesh.faces, grid, seen, {}, 1e-5, 1e-3, 0.05, {4}).pins.empty());
   // A vertex that is fixed is not pinned.
-  EXPECT_EQ(depth_order_pins(mesh.vertices, mesh.faces, seen, {0, 1, 2}, 1e-5, 1e-3, 1.0).pins.size(), 0u);
+  EXPECT_EQ(depth_order_pins(mesh.vertices, mesh.faces, grid, seen, {0, 1, 2}, 1e-5, 1e-3, 1.0).pins.size(), 0u);
   // Within the tolerance nothing is hidden.
-  EXPECT_EQ(depth_order_pins(two_layers(5e-6).vertices, mesh.faces, seen, {}, 1e-5, 1e-3, 1.0).hidden, 0);
+  EXPECT_EQ(depth_order_pins(two_layers(5e-6).vertices, mesh.faces, grid, seen, {}, 1e-5, 1e-3, 1.0).hidden, 0);
 }
 
 }  // namespace

@@ -93,9 +93,13 @@ TEST(MultiPart, WithoutConnectionHandlesPartsComeApart) {
 // their kept factorizations do).
 TEST(MultiPart, AnAutomaticThresholdKeepsTheNearerOfTwoRunsAsEachMakesIt) {
   const Mesh one = shapes::blob(3);
-  const Relief single = make_relief(one, ReliefParams{});
+  // On as many threads each: the cores free, which a busy machine changes between the runs, change
+  // the BLAS's rounding (by 1e-14).
+  ReliefParams automatic;
+  automatic.solve.threads = 1;
+  const Relief single = make_relief(one, automatic);
   EXPECT_EQ(single.t, paper_attach_threshold);
-  ReliefParams paper;
+  ReliefParams paper = automatic;
   paper.attach.t = paper_attach_threshold;
   EXPECT_EQ(single.vertices, make_relief(one, paper).vertices);
 

@@ -373,7 +373,10 @@ TEST(Pipeline, ResolveHandlesMatchesAFreshRun) {
   // Each factorization the edit cost is one the report says why of.
   EXPECT_EQ(updated.factored_because.size(), static_cast<size_t>(solver.factorizations() - factored));
   for (const std::string& reason : updated.factored_because) EXPECT_NE(reason.find("update would cost"), std::string::npos) << reason;
-  const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
+  // Replayed from where its depth fit started, as the report's handles replay it.
+  HandleSets replayed = changed;
+  replayed.depth_fit_start = updated.depth_fit_start;
+  const Relief fresh = make_relief(mesh, ReliefParams{}, replayed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
   // Its report is the fresh run's too, not the automatic selection's that came before.
@@ -397,12 +400,24 @@ TEST(Pipeline, AFewEditedHandlesUpdateAKeptFactorization) {
   // The first run says why it factored: nothing was kept yet.
   ASSERT_EQ(solver.relief().factored_because.size(), static_cast<size_t>(factored));
   EXPECT_EQ(solver.relief().factored_because.front().rfind("none kept", 0), 0u);
+  const double made_at = solver.relief().compression;
   const Relief& updated = solver.resolve_handles(changed);
   EXPECT_EQ(solver.factorizations(), factored);
   EXPECT_TRUE(updated.factored_because.empty());
-  const Relief fresh = make_relief(mesh, ReliefParams{}, changed);
+  HandleSets replayed = changed;
+  replayed.depth_fit_start = updated.depth_fit_start;
+  const Relief fresh = make_relief(mesh, ReliefParams{}, replayed);
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
+  // The edit started where the relief it edits was made, and one handle moved the height too
+  // little for the search to take a step; a run given the handles alone starts from α, searches,
+  // and ends like it.
+  EXPECT_EQ(updated.depth_fit_start, made_at);
+  EXPECT_EQ(updated.depth_solves, 0);
+  const Relief from_alpha = make_relief(mesh, ReliefParams{}, changed);
+  EXPECT_EQ(from_alpha.depth_fit_start, ReliefParams{}.locate.alpha);
+  EXPECT_GT(from_alpha.depth_solves, 0);
+  testing::expect_like_a_fresh_run(mesh, updated, from_alpha);
 }
 
 }  // namespace

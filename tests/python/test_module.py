@@ -132,10 +132,19 @@ def test_solver_resolves_edited_handles_like_a_fresh_run():
     deepest = np.argsort(vertices[:, 2])
     taken = set().union(*handles.values())
     handles["back"] = sorted(set(handles["back"][3:]) | {int(v) for v in deepest[:40:4] if int(v) not in taken})
+    made_at = solver.relief()["report"]["solve"]["compression"]
     edited = solver.resolve_handles(handles)
     assert edited["handles"]["back"].tolist() == handles["back"]
-    fresh = _rilievo.make_relief(vertices, faces, handles)
+    # The edit's depth fit starts where the relief it edits was made; from there, a fresh run
+    # makes the same relief, and from α (its handles alone) one within the fit's tolerance.
+    start = edited["report"]["solve"]["depth_fit_start"]
+    assert start == made_at
+    fresh = _rilievo.make_relief(vertices, faces, {**handles, "depth_fit_start": start})
     assert np.allclose(edited["depth"], fresh["depth"], rtol=0, atol=1e-8 * np.abs(fresh["depth"]).max())
+    like_a_fresh_run(edited, _rilievo.make_relief(vertices, faces, handles))
+    for bad in (0.0, 2.5, float("nan"), "far", True):
+        with pytest.raises(ValueError, match="depth_fit_start"):
+            solver.resolve_handles({**handles, "depth_fit_start": bad})
     with pytest.raises(ValueError, match="does not exist"):
         solver.resolve_handles({"back": [len(vertices)]})
     with pytest.raises(ValueError, match="dict"):

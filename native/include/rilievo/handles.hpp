@@ -1,5 +1,6 @@
 #pragma once
 // Handle sets: vertex indices that address input and output alike (topology never changes).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,10 +10,19 @@ struct HandleSets {
   std::vector<int> back;        // back handles that keep their interpolated target depth
   std::vector<int> attaching;   // handles moved onto the plane (target depth 0)
   std::vector<int> connection;  // handles that keep separate parts together
+  // The compression the depth fit starts from (in (0, 2]): a relief made from these handles is
+  // the one made where its search started, to rounding. None: a run starts from α, a re-solve of
+  // edited handles from the compression of the relief it edits.
+  std::optional<double> depth_fit_start;
 };
 
-// Reads handle sets from JSON: either a report (its "handles" object) or the object itself.
-// Throws InputError for unreadable files, bad JSON, and indices outside [0, vertex_count).
+// Reads handle sets from JSON: either a report (its "handles" object, and its solve's
+// "depth_fit_start", so the relief it reports is made again) or the object itself (with
+// "depth_fit_start" beside the sets, if given). Throws InputError for unreadable files, bad JSON,
+// indices outside [0, vertex_count) and a start that is not a number in (0, 2].
 HandleSets read_handles(const std::string& path, int vertex_count);
+
+// Throws InputError when handles.depth_fit_start is given and not a compression in (0, 2].
+void validate_depth_fit_start(const HandleSets& handles);
 
 }  // namespace rilievo

@@ -24,6 +24,9 @@ struct LocateParams {
   int raster_resolution = 0;  // depth-sampling pixels on the longest side; 0 = chosen from the mesh
 };
 
+// The largest compression the depth fit tries (beyond 1 the model is deepened before attaching).
+inline constexpr double max_depth_fit_compression = 2.0;
+
 // Stage 2: back-handle candidates and voxel clustering [3.2].
 struct BackHandleParams {
   double theta_deg = 10.0;  // max angle between a candidate's normal and −z

@@ -1,8 +1,10 @@
 #include <rilievo/handles.hpp>
 #include <rilievo/mesh.hpp>
+#include <rilievo/params.hpp>
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <string>
 
@@ -42,7 +44,26 @@ HandleSets read_handles(const std::string& path, int vertex_count) {
   handles.connection = read_set("connection");
   if (!sets.contains("back") && !sets.contains("attaching") && !sets.contains("connection"))
     throw InputError("handles file '" + path + "' has none of 'back', 'attaching', 'connection'");
+  const nlohmann::json* start = nullptr;
+  if (&sets != &document) {
+    if (document.contains("solve") && document["solve"].is_object() && document["solve"].contains("depth_fit_start"))
+      start = &document["solve"]["depth_fit_start"];
+  } else if (sets.contains("depth_fit_start")) {
+    start = &sets["depth_fit_start"];
+  }
+  if (start) {
+    if (!start->is_number()) throw InputError("handles file '" + path + "': 'depth_fit_start' must be a number");
+    handles.depth_fit_start = start->get<double>();
+    validate_depth_fit_start(handles);
+  }
   return handles;
+}
+
+void validate_depth_fit_start(const HandleSets& handles) {
+  if (!handles.depth_fit_start) return;
+  const double start = *handles.depth_fit_start;
+  if (!(std::isfinite(start) && start > 0.0 && start <= max_depth_fit_compression))
+    throw InputError("the handles' depth_fit_start must be a compression in (0, 2], not " + std::to_string(start));
 }
 
 }  // namespace rilievo

@@ -1,5 +1,6 @@
 #include "measure/quality.hpp"
 
+#include "base/memory_size.hpp"
 #include "mesh/raster.hpp"
 #include "mesh/topology.hpp"
 
@@ -31,12 +32,19 @@ std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& 
   return pixels;
 }
 
-QualityReference quality_reference(const Vertices& reference, const Faces& faces,
-                                   std::vector<std::uint8_t> front_visible) {
-  if (front_visible.empty()) front_visible = visible_by_rays(reference, faces, ray_offset, Facing::Front);
-  QualityReference made{angle_weighted_normals(reference, faces), std::move(front_visible), make_grid(reference, 512), {}};
+QualityReference quality_reference(const Vertices& reference, const Faces& faces, std::vector<std::uint8_t> front_visible,
+                                   std::shared_ptr<const FaceGrid> cells) {
+  if (!cells) cells = std::make_shared<const FaceGrid>(face_grid(reference, faces));
+  if (front_visible.empty()) front_visible = visible_by_rays(reference, faces, ray_offset, Facing::Front, *cells);
+  QualityReference made{angle_weighted_normals(reference, faces), std::move(front_visible), make_grid(reference, 512), {},
+                        std::move(cells), vertex_adjacency(static_cast<int>(reference.rows()), faces)};
   made.normal_map = normal_map(reference, faces, made.normals, made.grid);
   return made;
+}
+
+double QualityReference::bytes() const {
+  return bytes_of(normals) + bytes_of(front_visible) + bytes_of(normal_map) + (cells ? cells->bytes() : 0.0) +
+         bytes_of(adjacency.offsets) + bytes_of(adjacency.neighbors);
 }
 
 Quality measure_quality(const QualityInputs& in, const QualityReference& reference) {
@@ -46,7 +54,7 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
   // The two rasterizations of the relief are independent: one runs on the other core. Only the
   // viewer's side of its visibility is measured.
   auto front_visible_task =
-      std::async(std::launch::async, [&] { return visible_by_rays(in.relief, in.faces, ray_offset, Facing::Front); });
+      std::async(std::launch::async, [&] { return visible_by_rays(in.relief, in.faces, ray_offset, Facing::Front, *reference.cells); });
   const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
   const std::vector<std::uint8_t> relief_front_visible = front_visible_task.get();
   const auto& reference_map = reference.normal_map;
@@ -86,12 +94,15 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
 
   const double extent = hi.z() - lo.z();
   quality.depth_ratio = extent > 0.0 ? in.relief.col(2).maxCoeff() / extent : 0.0;
-  quality.spikes = count_spikes(in.relief, in.reference, in.faces);
+  quality.spikes = count_spikes(in.relief, in.reference, reference.adjacency);
   return quality;
 }
 
 int count_spikes(const Vertices& positions, const Vertices& reference, const Faces& faces, double reach) {
-  const Adjacency adjacency = vertex_adjacency(static_cast<int>(positions.rows()), faces);
+  return count_spikes(positions, reference, vertex_adjacency(static_cast<int>(positions.rows()), faces), reach);
+}
+
+int count_spikes(const Vertices& positions, const Vertices& reference, const Adjacency& adjacency, double reach) {
   int spikes = 0;
 #pragma omp parallel for schedule(static) reduction(+ : spikes)
   for (Eigen::Index v = 0; v < positions.rows(); ++v) {

@@ -2,10 +2,12 @@
 // The quality measures of the method notes, in the normalized relief frame.
 #include "mesh/operators.hpp"
 #include "mesh/raster.hpp"
+#include "mesh/topology.hpp"
 
 #include <rilievo/relief.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace rilievo {
@@ -25,16 +27,24 @@ constexpr double ray_offset = 1e-5;
 
 // What the relief is compared with: the reference's vertex normals (weighted by corner angle),
 // the vertices a ray cast sees from the front, and its front-view normal map (512 px on the
-// longest side), the same for every re-solve of one mesh and view.
+// longest side), the same for every re-solve of one mesh and view. Every relief of them has the
+// reference's x and y and its faces, so what depends on those alone is made here once: where
+// each face lies over the x–y plane (for the relief's ray casts) and each vertex's neighbours
+// (for its spikes).
 struct QualityReference {
   Vertices normals;
   std::vector<std::uint8_t> front_visible;
   RasterGrid grid;
   std::vector<Eigen::Vector3f> normal_map;
+  std::shared_ptr<const FaceGrid> cells;
+  Adjacency adjacency;
+  double bytes() const;
 };
-// `front_visible`, when given, is visible_by_rays(reference, faces, ray_offset, Facing::Front) already.
+// `front_visible`, when given, is visible_by_rays(reference, faces, ray_offset, Facing::Front)
+// already, and `cells`, when given, face_grid(reference, faces).
 QualityReference quality_reference(const Vertices& reference, const Faces& faces,
-                                   std::vector<std::uint8_t> front_visible = {});
+                                   std::vector<std::uint8_t> front_visible = {},
+                                   std::shared_ptr<const FaceGrid> cells = nullptr);
 
 // All measures but cusp_share and connection_stretch.
 Quality measure_quality(const QualityInputs& inputs, const QualityReference& reference);
@@ -44,6 +54,7 @@ Quality measure_quality(const QualityInputs& inputs, const QualityReference& ref
 // drove out of the surface it belongs to. No vertex is that far in the reference itself (its
 // neighbours are all within an edge of it), nor in any relief that only compresses it.
 int count_spikes(const Vertices& relief, const Vertices& reference, const Faces& faces, double reach = 5.0);
+int count_spikes(const Vertices& relief, const Vertices& reference, const Adjacency& adjacency, double reach = 5.0);
 
 // Front-view normal map, normals mapped to [0, 1]; pixels no face covers stay at −1.
 std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& faces,

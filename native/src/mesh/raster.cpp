@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace rilievo {
 
@@ -124,18 +125,92 @@ std::vector<std::uint8_t> visible_vertices(const Vertices& positions, const Face
 
 namespace {
 
-// Grids of cells over the x–y bounding box, the finest with about one cell per face, each next
-// one four times coarser: a face is listed in the first grid where its x–y box touches at most
-// 4×4 cells, and a point tests the faces of its own cell in each grid. No face is listed more
-// than 16 times, however large, and no face over a point is missed. Each cell lists its faces
-// nearest the viewer first, so a query that knows how near a face must be to matter stops at the
-// first one that is not: on a model of many stacked parts, a seen vertex tests the few faces
-// around it rather than every one beneath.
+int grid_column(const FaceGrid& grid, const FaceGrid::Level& level, double x) {
+  return std::clamp(static_cast<int>((x - grid.lo.x()) / level.cell_x), 0, level.width - 1);
+}
+
+int grid_row(const FaceGrid& grid, const FaceGrid::Level& level, double y) {
+  return std::clamp(static_cast<int>((y - grid.lo.y()) / level.cell_y), 0, level.height - 1);
+}
+
+// Below this many faces the loops run on one core: a few milliseconds there, less than waking a
+// second thread can cost when the other core is busy.
+constexpr Eigen::Index parallel_from = 50'000;
+
+}  // namespace
+
+FaceGrid face_grid(const Vertices& positions, const Faces& faces) {
+  FaceGrid grid;
+  grid.vertices = positions.rows();
+  grid.faces = faces.rows();
+  if (positions.rows() == 0) return grid;
+  grid.lo = positions.leftCols<2>().colwise().minCoeff();
+  const Eigen::Vector2d hi = positions.leftCols<2>().colwise().maxCoeff();
+  const Eigen::Vector2d extent = (hi - grid.lo).cwiseMax(1e-12);
+  const double side = std::sqrt(extent.x() * extent.y() / static_cast<double>(std::max<Eigen::Index>(faces.rows(), 1)));
+  for (double cell = side;; cell *= 4.0) {
+    FaceGrid::Level level;
+    level.width = std::clamp(static_cast<int>(extent.x() / cell) + 1, 1, 1 << 14);
+    level.height = std::clamp(static_cast<int>(extent.y() / cell) + 1, 1, 1 << 14);
+    level.cell_x = extent.x() / level.width, level.cell_y = extent.y() / level.height;
+    level.start.assign(static_cast<size_t>(level.width) * level.height + 1, 0);
+    grid.levels.push_back(std::move(level));
+    if (grid.levels.back().width == 1 && grid.levels.back().height == 1) break;
+  }
+  std::vector<std::array<int, 5>> placed(static_cast<size_t>(faces.rows()));  // level, i0, i1, j0, j1
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    double x0 = positions(faces(f, 0), 0), x1 = x0, y0 = positions(faces(f, 0), 1), y1 = y0;
+    for (int k = 1; k < 3; ++k) {
+      x0 = std::min(x0, positions(faces(f, k), 0)), x1 = std::max(x1, positions(faces(f, k), 0));
+      y0 = std::min(y0, positions(faces(f, k), 1)), y1 = std::max(y1, positions(faces(f, k), 1));
+    }
+    for (int index = 0; index < static_cast<int>(grid.levels.size()); ++index) {
+      const FaceGrid::Level& level = grid.levels[index];
+      const int i0 = grid_column(grid, level, x0), i1 = grid_column(grid, level, x1);
+      const int j0 = grid_row(grid, level, y0), j1 = grid_row(grid, level, y1);
+      if ((i1 - i0 < 4 && j1 - j0 < 4) || index + 1 == static_cast<int>(grid.levels.size())) {
+        placed[f] = {index, i0, i1, j0, j1};
+        break;
+      }
+    }
+    FaceGrid::Level& level = grid.levels[placed[f][0]];
+    for (int j = placed[f][3]; j <= placed[f][4]; ++j)
+      for (int i = placed[f][1]; i <= placed[f][2]; ++i) ++level.start[static_cast<size_t>(j) * level.width + i + 1];
+  }
+  std::vector<std::vector<int>> filled;
+  for (FaceGrid::Level& level : grid.levels) {
+    for (size_t c = 1; c < level.start.size(); ++c) level.start[c] += level.start[c - 1];
+    level.listed.resize(static_cast<size_t>(level.start.back()));
+    filled.emplace_back(level.start.begin(), level.start.end() - 1);
+  }
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    FaceGrid::Level& level = grid.levels[placed[f][0]];
+    for (int j = placed[f][3]; j <= placed[f][4]; ++j)
+      for (int i = placed[f][1]; i <= placed[f][2]; ++i)
+        level.listed[filled[placed[f][0]][static_cast<size_t>(j) * level.width + i]++] = static_cast<int>(f);
+  }
+  return grid;
+}
+
+double FaceGrid::bytes() const {
+  double total = 0.0;
+  for (const Level& level : levels) total += sizeof(int) * static_cast<double>(level.start.size() + level.listed.size());
+  return total;
+}
+
+namespace {
+
+// The grid's cells with their faces nearest the viewer first, for one set of depths: a query that
+// knows how near a face must be to matter stops at the first one that is not, so on a model of
+// many stacked parts a seen vertex tests the few faces around it rather than every one beneath.
 class FaceCells {
  public:
-  FaceCells(const Vertices& positions, const Faces& faces, Facing facing)
-      : positions_(positions), faces_(faces), toward_viewer_(facing == Facing::Front ? 1.0 : -1.0) {
+  FaceCells(const FaceGrid& grid, const Vertices& positions, const Faces& faces, Facing facing)
+      : grid_(grid), positions_(positions), faces_(faces), toward_viewer_(facing == Facing::Front ? 1.0 : -1.0) {
+    if (grid.vertices != positions.rows() || grid.faces != faces.rows())
+      throw std::invalid_argument("the face grid was made for another mesh");
     nearest_.resize(faces.rows());
+#pragma omp parallel for schedule(static) if (faces.rows() >= parallel_from)
     for (Eigen::Index f = 0; f < faces.rows(); ++f) {
       double top = -std::numeric_limits<double>::infinity(), bottom = std::numeric_limits<double>::infinity();
       for (int k = 0; k < 3; ++k) {
@@ -145,52 +220,15 @@ class FaceCells {
       // The barycentric slack lets a covering point pass its face's nearest corner by that much.
       nearest_[f] = top + 4e-9 * (top - bottom);
     }
-    lo_ = positions.leftCols<2>().colwise().minCoeff();
-    const Eigen::Vector2d hi = positions.leftCols<2>().colwise().maxCoeff();
-    extent_ = (hi - lo_).cwiseMax(1e-12);
-    const double side = std::sqrt(extent_.x() * extent_.y() / static_cast<double>(std::max<Eigen::Index>(faces.rows(), 1)));
-    for (double cell = side;; cell *= 4.0) {
-      const int width = std::clamp(static_cast<int>(extent_.x() / cell) + 1, 1, 1 << 14);
-      const int height = std::clamp(static_cast<int>(extent_.y() / cell) + 1, 1, 1 << 14);
-      grids_.push_back({width, height, extent_.x() / width, extent_.y() / height, {}, {}});
-      if (width == 1 && height == 1) break;
-    }
-    std::vector<std::array<int, 5>> placed(static_cast<size_t>(faces.rows()));  // grid, i0, i1, j0, j1
-    for (Grid& g : grids_) g.start.assign(static_cast<size_t>(g.width) * g.height + 1, 0);
-    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-      double x0 = positions(faces(f, 0), 0), x1 = x0, y0 = positions(faces(f, 0), 1), y1 = y0;
-      for (int k = 1; k < 3; ++k) {
-        x0 = std::min(x0, positions(faces(f, k), 0)), x1 = std::max(x1, positions(faces(f, k), 0));
-        y0 = std::min(y0, positions(faces(f, k), 1)), y1 = std::max(y1, positions(faces(f, k), 1));
-      }
-      for (int level = 0; level < static_cast<int>(grids_.size()); ++level) {
-        const Grid& g = grids_[level];
-        const int i0 = column(g, x0), i1 = column(g, x1), j0 = row(g, y0), j1 = row(g, y1);
-        if ((i1 - i0 < 4 && j1 - j0 < 4) || level + 1 == static_cast<int>(grids_.size())) {
-          placed[f] = {level, i0, i1, j0, j1};
-          break;
-        }
-      }
-      Grid& g = grids_[placed[f][0]];
-      for (int j = placed[f][3]; j <= placed[f][4]; ++j)
-        for (int i = placed[f][1]; i <= placed[f][2]; ++i) ++g.start[static_cast<size_t>(j) * g.width + i + 1];
-    }
-    std::vector<std::vector<int>> filled;
-    for (Grid& g : grids_) {
-      for (size_t c = 1; c < g.start.size(); ++c) g.start[c] += g.start[c - 1];
-      g.listed.resize(static_cast<size_t>(g.start.back()));
-      filled.emplace_back(g.start.begin(), g.start.end() - 1);
-    }
-    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-      Grid& g = grids_[placed[f][0]];
-      for (int j = placed[f][3]; j <= placed[f][4]; ++j)
-        for (int i = placed[f][1]; i <= placed[f][2]; ++i)
-          g.listed[filled[placed[f][0]][static_cast<size_t>(j) * g.width + i]++] = static_cast<int>(f);
-    }
-    for (Grid& g : grids_)
-      for (size_t c = 0; c + 1 < g.start.size(); ++c)
-        std::sort(g.listed.begin() + g.start[c], g.listed.begin() + g.start[c + 1],
+    for (const FaceGrid::Level& level : grid.levels) {
+      std::vector<int> listed = level.listed;
+      const auto cells = static_cast<Eigen::Index>(level.start.size()) - 1;
+#pragma omp parallel for schedule(dynamic, 4096) if (faces.rows() >= parallel_from)
+      for (Eigen::Index c = 0; c < cells; ++c)
+        std::sort(listed.begin() + level.start[c], listed.begin() + level.start[c + 1],
                   [&](int a, int b) { return nearest_[a] > nearest_[b] || (nearest_[a] == nearest_[b] && a < b); });
+      by_nearness_.push_back(std::move(listed));
+    }
   }
 
   // Heights are measured towards the viewer: z from the front, −z from the back.
@@ -203,10 +241,12 @@ class FaceCells {
   void over(Eigen::Index v, Floor&& floor, Visit&& visit) const {
     constexpr double inside = -1e-9;  // barycentric slack: a vertex on a face's edge is covered
     const double x = positions_(v, 0), y = positions_(v, 1);
-    for (const Grid& g : grids_) {
-      const size_t cell = static_cast<size_t>(row(g, y)) * g.width + column(g, x);
-      for (int k = g.start[cell]; k < g.start[cell + 1]; ++k) {
-        const int f = g.listed[k];
+    for (size_t index = 0; index < grid_.levels.size(); ++index) {
+      const FaceGrid::Level& level = grid_.levels[index];
+      const std::vector<int>& listed = by_nearness_[index];
+      const size_t cell = static_cast<size_t>(grid_row(grid_, level, y)) * level.width + grid_column(grid_, level, x);
+      for (int k = level.start[cell]; k < level.start[cell + 1]; ++k) {
+        const int f = listed[k];
         if (nearest_[f] < floor()) break;
         if (faces_(f, 0) == v || faces_(f, 1) == v || faces_(f, 2) == v) continue;
         const Eigen::Vector2d a = positions_.row(faces_(f, 0)).head<2>(), b = positions_.row(faces_(f, 1)).head<2>(),
@@ -224,22 +264,12 @@ class FaceCells {
   }
 
  private:
-  struct Grid {
-    int width, height;
-    double cell_x, cell_y;
-    std::vector<int> start, listed;
-  };
-  int column(const Grid& g, double x) const {
-    return std::clamp(static_cast<int>((x - lo_.x()) / g.cell_x), 0, g.width - 1);
-  }
-  int row(const Grid& g, double y) const { return std::clamp(static_cast<int>((y - lo_.y()) / g.cell_y), 0, g.height - 1); }
-
+  const FaceGrid& grid_;
   const Vertices& positions_;
   const Faces& faces_;
   double toward_viewer_;
   std::vector<double> nearest_;  // per face: the most any point of it reaches towards the viewer
-  Eigen::Vector2d lo_, extent_;
-  std::vector<Grid> grids_;
+  std::vector<std::vector<int>> by_nearness_;  // per level, its `listed` with each cell's nearest first
 };
 
 std::vector<std::uint8_t> on_a_face(Eigen::Index n, const Faces& faces) {
@@ -253,10 +283,15 @@ std::vector<std::uint8_t> on_a_face(Eigen::Index n, const Faces& faces) {
 
 std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
                                           Facing facing) {
+  return visible_by_rays(positions, faces, tolerance, facing, face_grid(positions, faces));
+}
+
+std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
+                                          Facing facing, const FaceGrid& grid) {
   const Eigen::Index n = positions.rows();
   std::vector<std::uint8_t> visible = on_a_face(n, faces);
   if (n == 0 || faces.rows() == 0) return visible;
-  const FaceCells cells(positions, faces, facing);
+  const FaceCells cells(grid, positions, faces, facing);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index v = 0; v < n; ++v) {
     if (!visible[v]) continue;
@@ -271,11 +306,12 @@ std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces
   return visible;
 }
 
-Cover highest_cover(const Vertices& positions, const Faces& faces, const std::vector<std::uint8_t>& asked) {
+Cover highest_cover(const Vertices& positions, const Faces& faces, const std::vector<std::uint8_t>& asked,
+                    const FaceGrid& grid) {
   const Eigen::Index n = positions.rows();
   Cover cover{Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), std::vector<int>(n, -1)};
   if (n == 0 || faces.rows() == 0) return cover;
-  const FaceCells cells(positions, faces, Facing::Front);
+  const FaceCells cells(grid, positions, faces, Facing::Front);
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index v = 0; v < n; ++v)
     if (asked[v])

@@ -145,7 +145,7 @@ Attachment attach(FactorizationCache& factorizations, const AttachmentSystem& sy
     Vertices current = location.positions;
     current.col(2) = result.depth;
     const std::vector<int> locked = locked_vertices(constraints, order.connection, result.guards);
-    const DepthOrderPins wanted = depth_order_pins(current, order.faces, order.seen, locked, ray_offset,
+    const DepthOrderPins wanted = depth_order_pins(current, order.faces, order.grid, order.seen, locked, ray_offset,
                                                    0.5 * ray_offset, order.mean_edge, order.connection);
     if (wanted.hidden == 0) break;
     if (best && wanted.hidden >= best->hidden) {

@@ -30,6 +30,7 @@ struct Attachment {
 // may end hidden by the surface's faces.
 struct DepthOrder {
   const Faces& faces;
+  const FaceGrid& grid;  // of the location's x and y and these faces
   const std::vector<std::uint8_t>& seen;
   const std::vector<int>& connection;  // connection handles, ascending: their targets may move
   double mean_edge;                    // the most a depth-order pin raises a vertex

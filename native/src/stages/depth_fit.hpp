@@ -2,6 +2,8 @@
 // The compression whose relief rises to a given height: a search on re-solves. Used by every run
 // (α sets the relief's depth to what `compress` gives at that α, whatever the attachment does)
 // and by the exact depths of Ready to make.
+#include <rilievo/params.hpp>
+
 #include <functional>
 #include <vector>
 
@@ -10,7 +12,7 @@ namespace rilievo {
 struct DepthSearchParams {
   double tolerance = 0.01;  // relative: a height within this of the target ends the search
   int max_solves = 5;       // steps at most (and one more to return to the best of them)
-  double max_compression = 2.0;  // the largest compression tried (beyond 1 the model is deepened before attaching)
+  double max_compression = max_depth_fit_compression;  // the largest compression tried
 };
 
 struct DepthSample {

@@ -30,11 +30,11 @@ Visibility compute_visibility(const Vertices& positions, const Faces& faces, int
           visible_from(positions, faces, grid, tolerance, Facing::Front)};
 }
 
-DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
-                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
+DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const FaceGrid& grid,
+                                const std::vector<std::uint8_t>& seen, const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
                                 const std::vector<int>& linked) {
   DepthOrderPins result;
-  const Cover cover = highest_cover(relief, faces, seen);  // only what the viewer saw may not be hidden
+  const Cover cover = highest_cover(relief, faces, seen, grid);  // only what the viewer saw may not be hidden
   const auto is_fixed = [&](int v) { return std::binary_search(fixed.begin(), fixed.end(), v); };
   std::map<int, double> lowered, raised, held;
   for (Eigen::Index v = 0; v < relief.rows(); ++v) {

@@ -46,13 +46,14 @@ std::vector<std::uint8_t> visible_from(const Vertices& positions, const Faces& f
 // their neighbour). A seen face that covers it by more than that is lowered too, unless a corner
 // of it is in `linked` (ascending: vertices paired with another part, whose contact a lowering
 // would pull apart). Vertices in `fixed` (ascending) are not pinned again; a vertex asked for
-// twice takes the lower depth (or, raised, the higher).
+// twice takes the lower depth (or, raised, the higher). `grid` is face_grid of `relief`'s x and y
+// and `faces`: the model's, kept by the run.
 struct DepthOrderPins {
   std::vector<std::pair<int, double>> pins;  // ascending by vertex
   int hidden = 0;                            // vertices of `seen` the relief hides
 };
-DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const std::vector<std::uint8_t>& seen,
-                                const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
+DepthOrderPins depth_order_pins(const Vertices& relief, const Faces& faces, const FaceGrid& grid,
+                                const std::vector<std::uint8_t>& seen, const std::vector<int>& fixed, double tolerance, double margin, double largest_raise,
                                 const std::vector<int>& linked = {});
 
 // `positions` are in the normalized frame. The reference point is the front vertex (not a back

@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cstdint>
 #include <future>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -60,6 +61,9 @@ struct Located {
   double compression = 0.0;   // of those positions, which the handles' targets are made from
   Vertices reference;         // the normalized surface translated so the reference point is at z = 0
   std::vector<std::uint8_t> seen;  // what the viewer sees of the model, by ray casting
+  // Where each face of the surface lies over the x–y plane, which the solves keep: for that ray
+  // cast, every depth-order round's and (the surface being the input's) the quality measures'.
+  std::shared_ptr<const FaceGrid> cells;
   std::optional<QualityReference> compared_with;
 };
 
@@ -143,13 +147,14 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   started = std::chrono::steady_clock::now();
   validate_mesh(mesh);
   validate_params(params);
+  if (given) validate_depth_fit_start(*given);
   check_memory(estimate_run(mesh.vertices.rows()), params.solve.memory_limit_bytes);
   stage("frame", [&] { prepare(); });
   stage("locate", [&] { locate_model(); });
   relief.t = params.attach.t.value_or(paper_attach_threshold);
   if (solves() && !given && !params.attach.t && prepared.facts.input_parts.count > 1) return choose_attach_threshold();
   if (solves()) select_handles(given, relief.t);
-  deform_and_finish(Measure::Quality, params.locate.alpha);
+  deform_and_finish(Measure::Quality, given ? given->depth_fit_start.value_or(params.locate.alpha) : params.locate.alpha);
 }
 
 // The paper's t, tuned on models of one part, makes attaching points of the highest and lowest
@@ -228,9 +233,12 @@ void ReliefSolver::State::locate_model() {
   // What the quality measures compare with, found now, while the system's ordering still runs on
   // the other core, rather than after the solve; on the input's own vertices and faces, as the
   // files are.
-  if (solves()) located.seen = visible_by_rays(located.reference, prepared.surface.faces(), ray_offset, Facing::Front);
+  const bool same_as_input = prepared.surface.same_as(mesh);
+  if (solves() || same_as_input) located.cells = std::make_shared<const FaceGrid>(face_grid(located.reference, prepared.surface.faces()));
+  if (solves()) located.seen = visible_by_rays(located.reference, prepared.surface.faces(), ray_offset, Facing::Front, *located.cells);
   located.compared_with = quality_reference(prepared.surface.on_input(located.reference), mesh.faces,
-                                    prepared.surface.same_as(mesh) ? located.seen : std::vector<std::uint8_t>{});
+                                            same_as_input ? located.seen : std::vector<std::uint8_t>{},
+                                            same_as_input ? located.cells : nullptr);
   if (solves()) {
     // Weighted by what the viewer sees, so assembled once that is known.
     kept.system = attachment_system(prepared.surface, params.method, params.solve, located.location.visibility.from_front,
@@ -372,7 +380,8 @@ AttachOptions ReliefSolver::State::attach_options(bool depth_order) const {
   AttachOptions options;
   options.max_rounds = params.solve.max_guard_rounds;
   if (depth_order && params.solve.keep_depth_order)
-    options.depth_order.emplace(DepthOrder{prepared.surface.faces(), located.seen, selected.handles.connection, prepared.facts.mean_edge});
+    options.depth_order.emplace(DepthOrder{prepared.surface.faces(), *located.cells, located.seen, selected.handles.connection,
+                                           prepared.facts.mean_edge});
   return options;
 }
 
@@ -555,9 +564,11 @@ double ReliefSolver::memory_bytes() const {
            bytes_of(s.prepared.facts.on_input_face);
   bytes += bytes_of(s.located.location.positions) + bytes_of(s.located.location.depth) + bytes_of(s.located.location.visibility.from_back) +
            bytes_of(s.located.location.visibility.from_front) + bytes_of(s.located.reference) + bytes_of(s.located.seen);
-  if (s.located.compared_with)
-    bytes += bytes_of(s.located.compared_with->normals) + bytes_of(s.located.compared_with->front_visible) +
-             bytes_of(s.located.compared_with->normal_map);
+  if (s.located.cells) bytes += s.located.cells->bytes();
+  if (s.located.compared_with) {
+    bytes += s.located.compared_with->bytes();
+    if (s.located.compared_with->cells == s.located.cells) bytes -= s.located.cells->bytes();  // shared, counted once
+  }
   if (s.kept.system)
     bytes += bytes_of(s.kept.system->stiffness) + bytes_of(s.kept.system->mass) + bytes_of(s.kept.system->face_weight) +
              bytes_of(s.kept.system->matrix) + bytes_of(s.kept.system->diagonal) + bytes_of(s.kept.system->links) +
@@ -607,10 +618,13 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
   try {
     const ThreadBudget budget(s.params.solve.threads);
     s.relief.threads = budget.threads();
+    validate_depth_fit_start(handles);
+    // Where the relief it edits was made: an edit of a few handles moves the height little, so
+    // the search has nothing or a step to do. The report says where it started (depth_fit_start),
+    // and a run given the report's handles starts there too, and makes the same relief.
+    const double start = handles.depth_fit_start.value_or(s.relief.compression);
     if (s.solves()) s.select_handles(handles, s.relief.t);
-    // From α, as a fresh run with these handles: an edit is replayed headless from the report's
-    // handles, and gives the same relief.
-    s.deform_and_finish(measure, s.params.locate.alpha);
+    s.deform_and_finish(measure, start);
   } catch (...) {
     rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
   }
