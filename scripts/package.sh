@@ -16,6 +16,8 @@ out=${1:?usage: package.sh DIR}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 build=${RILIEVO_BUILD_DIR:-$root/build}
+mkdir -p "$build"
+build=$(cd "$build" && pwd)  # the steps below change directory: a relative one would move with them
 work=$build/package
 jobs=${RILIEVO_JOBS:-$(nproc)}
 mkdir -p "$work"

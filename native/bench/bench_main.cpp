@@ -66,6 +66,13 @@ double bare_factor_and_solve(const Mesh& mesh, const ReliefParams& params, const
   return seconds_since(start);
 }
 
+// The process's largest resident set so far.
+double peak_resident_mb() {
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // kilobytes on Linux
+}
+
 // Ten handles removed (back handles first, then attaching points) and ten back handles added
 // at the deepest vertices that are none yet: an artist's edit.
 HandleSets edit_handles(const Relief& relief, int* changed) {
@@ -98,9 +105,13 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
   std::vector<double> bare_times;
   std::optional<ReliefSolver> solver;  // one at a time: the peak memory is a run's own
   Relief relief;
+  double first_run_peak_mb = 0.0;
   for (int run = 0; run < repeats; ++run) {
     solver.reset();
     solver.emplace(mesh, params);
+    // Before the bare factor + solve, which runs beside the kept solver and would add its own
+    // factorization to the peak.
+    if (run == 0) first_run_peak_mb = peak_resident_mb();
     if (run == 0 || solver->relief().total_seconds < relief.total_seconds) relief = solver->relief();
     bare_times.push_back(bare_factor_and_solve(mesh, params, solver->relief()));
   }
@@ -144,9 +155,8 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
   for (const StageTime& stage : updated.seconds) result["handles_stages"][stage.stage] = stage.seconds;
   result["handles_guard_rounds"] = updated.guard_rounds;
   result["handles_factorizations"] = solver->factorizations() - factored;
-  struct rusage usage {};
-  getrusage(RUSAGE_SELF, &usage);
-  result["peak_mb"] = usage.ru_maxrss / 1024.0;  // kilobytes on Linux
+  result["peak_mb"] = first_run_peak_mb;
+  result["peak_with_resolves_mb"] = peak_resident_mb();  // and the bare solves beside it
   return result;
 }
 

@@ -293,18 +293,21 @@ TEST(StageLocate, FaceGridMadeOnceAnswersEveryReliefLikeItsOwn) {
     const Cover shared = highest_cover(relief, model.faces, every, once), fresh = highest_cover(relief, model.faces, every, own);
     EXPECT_EQ(shared.face, fresh.face) << k;
     EXPECT_TRUE(shared.height.cwiseEqual(fresh.height).all()) << k;
-    // And as every face tested in turn says, at every 97th vertex.
-    for (Eigen::Index v = 0; v < relief.rows(); v += 97) {
+    // And as every face tested in turn says, at every 499th vertex (plain arithmetic: the
+    // sanitizers' builds run it too).
+    for (Eigen::Index v = 0; v < relief.rows(); v += 499) {
+      const double x = relief(v, 0), y = relief(v, 1);
       double highest = -std::numeric_limits<double>::infinity();
       for (Eigen::Index f = 0; f < model.faces.rows(); ++f) {
-        if ((model.faces.row(f).array() == v).any()) continue;
-        const Eigen::Vector2d a = relief.row(model.faces(f, 0)).head<2>(), b = relief.row(model.faces(f, 1)).head<2>(),
-                              c = relief.row(model.faces(f, 2)).head<2>();
-        if (std::abs((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) < 1e-300) continue;  // edge-on: no ray meets it
-        const Eigen::Vector3d w = barycentric_xy(relief, model.faces, static_cast<int>(f), relief(v, 0), relief(v, 1));
-        if (!w.allFinite() || w.minCoeff() < -1e-9) continue;
-        highest = std::max(highest, w[0] * relief(model.faces(f, 0), 2) + w[1] * relief(model.faces(f, 1), 2) +
-                                        w[2] * relief(model.faces(f, 2), 2));
+        const int i = model.faces(f, 0), j = model.faces(f, 1), l = model.faces(f, 2);
+        if (i == v || j == v || l == v) continue;
+        const double ax = relief(i, 0), ay = relief(i, 1), bx = relief(j, 0) - ax, by = relief(j, 1) - ay,
+                     cx = relief(l, 0) - ax, cy = relief(l, 1) - ay;
+        const double twice = bx * cy - by * cx;
+        if (std::abs(twice) < 1e-300) continue;  // edge-on: no ray meets it
+        const double wb = ((x - ax) * cy - (y - ay) * cx) / twice, wc = (bx * (y - ay) - by * (x - ax)) / twice;
+        if (wb < -1e-9 || wc < -1e-9 || 1.0 - wb - wc < -1e-9) continue;
+        highest = std::max(highest, (1.0 - wb - wc) * relief(i, 2) + wb * relief(j, 2) + wc * relief(l, 2));
       }
       if (std::isinf(highest)) EXPECT_EQ(shared.height[v], highest) << k << " " << v;  // nothing over it
       else EXPECT_NEAR(shared.height[v], highest, 1e-12) << k << " " << v;

@@ -122,6 +122,21 @@ struct ReliefSolver::State {
   void stage(const std::string& name, Work&& work) {
     run_stage(name, progress, estimate_run(mesh.vertices.rows()).peak_bytes, relief.seconds, work);
   }
+  // A re-solve: its clock, stage times and factorization reasons its own, on the threads free now.
+  template <typename Work>
+  const Relief& resolve(Work&& work) {
+    started = std::chrono::steady_clock::now();
+    relief.seconds.clear();
+    if (kept.factorizations) kept.factorizations->forget_reasons();
+    try {
+      const ThreadBudget budget(params.solve.threads);
+      relief.threads = budget.threads();
+      work();
+    } catch (...) {
+      rethrow_named("re-solving the relief", estimate_run(mesh.vertices.rows()).peak_bytes);
+    }
+    return relief;
+  }
 
   void run(const std::optional<HandleSets>& given);
   void prepare();
@@ -579,7 +594,8 @@ double ReliefSolver::memory_bytes() const {
   bytes += handle_bytes(s.selected.handles) + bytes_of(s.solved.constraints.vertices) + bytes_of(s.solved.constraints.depths) +
            bytes_of(s.solved.constraints.anchors) + bytes_of(s.solved.constraints.groups.part) + bytes_of(s.solved.divergences.plain) +
            bytes_of(s.solved.divergences.weighted) + bytes_of(s.solved.rhs) + bytes_of(s.solved.attachment.depth) +
-           bytes_of(s.solved.attachment.fixed) + bytes_of(s.solved.attachment.guards) + bytes_of(s.solved.attachment.raised);
+           bytes_of(s.solved.attachment.fixed) + bytes_of(s.solved.attachment.guards) + bytes_of(s.solved.attachment.raised) +
+           bytes_of(s.solved.depth_samples);
   const Relief& r = s.relief;
   bytes += bytes_of(r.vertices) + bytes_of(r.depth) + bytes_of(r.reference) + bytes_of(r.located) +
            handle_bytes(r.handles) + bytes_of(r.guards) + bytes_of(r.anchors) + bytes_of(r.raised);
@@ -597,27 +613,12 @@ const Relief& ReliefSolver::resolve_alpha(double alpha, std::optional<double> be
   changed.enhance.beta = beta;
   validate_params(changed);
   s.params = changed;
-  s.started = std::chrono::steady_clock::now();
-  s.relief.seconds.clear();
-  if (s.kept.factorizations) s.kept.factorizations->forget_reasons();
-  try {
-    const ThreadBudget budget(s.params.solve.threads);
-    s.relief.threads = budget.threads();
-    s.deform_and_finish(measure, s.resolve_start());
-  } catch (...) {
-    rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
-  }
-  return s.relief;
+  return s.resolve([&] { s.deform_and_finish(measure, s.resolve_start()); });
 }
 
 const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure measure) {
   State& s = *state_;
-  s.started = std::chrono::steady_clock::now();
-  s.relief.seconds.clear();
-  if (s.kept.factorizations) s.kept.factorizations->forget_reasons();
-  try {
-    const ThreadBudget budget(s.params.solve.threads);
-    s.relief.threads = budget.threads();
+  return s.resolve([&] {
     validate_depth_fit_start(handles);
     // Where the relief it edits was made: an edit of a few handles moves the height little, so
     // the search has nothing or a step to do. The report says where it started (depth_fit_start),
@@ -625,10 +626,7 @@ const Relief& ReliefSolver::resolve_handles(const HandleSets& handles, Measure m
     const double start = handles.depth_fit_start.value_or(s.relief.compression);
     if (s.solves()) s.select_handles(handles, s.relief.t);
     s.deform_and_finish(measure, start);
-  } catch (...) {
-    rethrow_named("re-solving the relief", estimate_run(s.mesh.vertices.rows()).peak_bytes);
-  }
-  return s.relief;
+  });
 }
 
 const Relief& ReliefSolver::measure_quality() {
