@@ -122,16 +122,17 @@ TEST(IntrinsicLaplacian, AReliefMadeWithItKeepsTheInvariants) {
 
 TEST(Spikes, AVertexPulledOutOfItsSurfaceIsCountedAndAFlatOneIsNot) {
   const Mesh grid = shapes::height_field(10, [](double x, double y) { return 0.1 * x * y; });
-  EXPECT_EQ(count_spikes(grid.vertices, grid.vertices, grid.faces), 0);
+  const Adjacency neighbours = vertex_adjacency(static_cast<int>(grid.vertices.rows()), grid.faces);
+  EXPECT_EQ(count_spikes(grid.vertices, grid.vertices, neighbours), 0);
   Vertices squashed = grid.vertices;
   squashed.col(2) *= 0.3;
-  EXPECT_EQ(count_spikes(squashed, grid.vertices, grid.faces), 0);
+  EXPECT_EQ(count_spikes(squashed, grid.vertices, neighbours), 0);
   const double edge = mean_edge_length(grid.vertices, grid.faces);  // the grid's edges are all about this long
   Vertices pulled = grid.vertices;
   pulled(5 * 11 + 5, 2) += 4.0 * edge;  // a bump, not a spike
-  EXPECT_EQ(count_spikes(pulled, grid.vertices, grid.faces), 0);
+  EXPECT_EQ(count_spikes(pulled, grid.vertices, neighbours), 0);
   pulled(5 * 11 + 5, 2) += 4.0 * edge;
-  EXPECT_EQ(count_spikes(pulled, grid.vertices, grid.faces), 1);
+  EXPECT_EQ(count_spikes(pulled, grid.vertices, neighbours), 1);
 }
 
 }  // namespace

@@ -253,8 +253,9 @@ TEST(StageLocate, RayVisibilityFindsTinyFacesInFront) {
   mesh.faces.row(f) << n, n + 1, n + 2;
   mesh.faces.row(f + 1) << n + 3, n + 4, n + 5;
   mesh.faces.row(f + 2) << n + 3, n + 5, n + 6;
-  const auto front = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Front);
-  const auto back = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Back);
+  const FaceGrid grid = face_grid(mesh.vertices, mesh.faces);
+  const auto front = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Front, grid);
+  const auto back = visible_by_rays(mesh.vertices, mesh.faces, 1e-5, Facing::Back, grid);
   EXPECT_FALSE(front[top]);
   EXPECT_TRUE(front[n]);
   int seen_front = 0, seen_back = 0;

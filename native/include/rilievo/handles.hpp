@@ -19,10 +19,11 @@ struct HandleSets {
 // Reads handle sets from JSON: either a report (its "handles" object, and its solve's
 // "depth_fit_start", so the relief it reports is made again) or the object itself (with
 // "depth_fit_start" beside the sets, if given). Throws InputError for unreadable files, bad JSON,
-// indices outside [0, vertex_count) and a start that is not a number in (0, 2].
+// indices outside [0, vertex_count) and a start that is not a number.
 HandleSets read_handles(const std::string& path, int vertex_count);
 
-// Throws InputError when handles.depth_fit_start is given and not a compression in (0, 2].
+// Throws InputError when handles.depth_fit_start is given and not a compression in (0, 2]: every
+// run and re-solve given handles checks it, wherever they came from (a file, Python).
 void validate_depth_fit_start(const HandleSets& handles);
 
 }  // namespace rilievo

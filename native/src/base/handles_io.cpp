@@ -54,7 +54,6 @@ HandleSets read_handles(const std::string& path, int vertex_count) {
   if (start) {
     if (!start->is_number()) throw InputError("handles file '" + path + "': 'depth_fit_start' must be a number");
     handles.depth_fit_start = start->get<double>();
-    validate_depth_fit_start(handles);
   }
   return handles;
 }

@@ -4,9 +4,14 @@
 // cores: with more threads than free cores, each parallel loop waits at its end for the thread
 // the scheduler put aside (AntiqueCamera with two busy processes on the 2 cores: 0.6 s alone,
 // 1.3–5.3 s on both threads, 1.0–1.2 s on one).
+#include <cstddef>
 #include <string>
 
 namespace rilievo {
+
+// Below this many vertices or faces a parallel loop runs on one core: it takes a few milliseconds
+// there, less than waking a second thread can cost when the other core is busy.
+inline constexpr std::ptrdiff_t parallel_from = 50'000;
 
 // The cores this process may run on (its affinity mask), at least 1.
 int usable_cores();

@@ -98,10 +98,6 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
   return quality;
 }
 
-int count_spikes(const Vertices& positions, const Vertices& reference, const Faces& faces, double reach) {
-  return count_spikes(positions, reference, vertex_adjacency(static_cast<int>(positions.rows()), faces), reach);
-}
-
 int count_spikes(const Vertices& positions, const Vertices& reference, const Adjacency& adjacency, double reach) {
   int spikes = 0;
 #pragma omp parallel for schedule(static) reduction(+ : spikes)

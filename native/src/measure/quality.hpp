@@ -49,11 +49,11 @@ QualityReference quality_reference(const Vertices& reference, const Faces& faces
 // All measures but cusp_share and connection_stretch.
 Quality measure_quality(const QualityInputs& inputs, const QualityReference& reference);
 
-// Vertices of `relief` farther from the least-squares plane of their neighbours (on `faces`, three
-// or more) than `reach` times the mean length of their edges in `reference`: a spike the solve
-// drove out of the surface it belongs to. No vertex is that far in the reference itself (its
-// neighbours are all within an edge of it), nor in any relief that only compresses it.
-int count_spikes(const Vertices& relief, const Vertices& reference, const Faces& faces, double reach = 5.0);
+// Vertices of `relief` farther from the least-squares plane of their neighbours (in `adjacency`,
+// the vertex_adjacency of the faces the relief and the reference share; three or more) than
+// `reach` times the mean length of their edges in `reference`: a spike the solve drove out of the
+// surface it belongs to. No vertex is that far in the reference itself (its neighbours are all
+// within an edge of it), nor in any relief that only compresses it.
 int count_spikes(const Vertices& relief, const Vertices& reference, const Adjacency& adjacency, double reach = 5.0);
 
 // Front-view normal map, normals mapped to [0, 1]; pixels no face covers stay at −1.

@@ -1,5 +1,7 @@
 #include "mesh/raster.hpp"
 
+#include "base/threads.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -132,10 +134,6 @@ int grid_column(const FaceGrid& grid, const FaceGrid::Level& level, double x) {
 int grid_row(const FaceGrid& grid, const FaceGrid::Level& level, double y) {
   return std::clamp(static_cast<int>((y - grid.lo.y()) / level.cell_y), 0, level.height - 1);
 }
-
-// Below this many faces the loops run on one core: a few milliseconds there, less than waking a
-// second thread can cost when the other core is busy.
-constexpr Eigen::Index parallel_from = 50'000;
 
 }  // namespace
 
@@ -280,11 +278,6 @@ std::vector<std::uint8_t> on_a_face(Eigen::Index n, const Faces& faces) {
 }
 
 }  // namespace
-
-std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
-                                          Facing facing) {
-  return visible_by_rays(positions, faces, tolerance, facing, face_grid(positions, faces));
-}
 
 std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
                                           Facing facing, const FaceGrid& grid) {

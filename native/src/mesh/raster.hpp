@@ -67,11 +67,9 @@ FaceGrid face_grid(const Vertices& positions, const Faces& faces);
 // Vertices on no face are not visible. Agrees with casting a ray from each vertex towards the
 // viewer, started `tolerance` off the surface, as Blender's BVHTree.ray_cast does. `grid` is
 // face_grid of positions with these x and y and these faces (std::invalid_argument if its counts
-// differ); without it, one is made.
+// differ).
 std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
                                           Facing facing, const FaceGrid& grid);
-std::vector<std::uint8_t> visible_by_rays(const Vertices& positions, const Faces& faces, double tolerance,
-                                          Facing facing);
 
 // Per vertex of `asked` (a flag per vertex), the highest depth at its x–y position of a face not
 // incident to it (−∞ where no face is over it, and for every vertex not asked) and that face (−1):

@@ -1,6 +1,7 @@
 #include "stages/enhance.hpp"
 
 #include "base/memory_size.hpp"
+#include "base/threads.hpp"
 
 #include <Eigen/Geometry>
 
@@ -8,14 +9,6 @@
 #include <cmath>
 
 namespace rilievo {
-
-namespace {
-
-// Below this many vertices or faces the loops run on one core: they take a few milliseconds
-// there, less than waking a second thread can cost when the other core is busy.
-constexpr Eigen::Index parallel_from = 50'000;
-
-}  // namespace
 
 Vertices smoothed_normals(const Vertices& normals, const Adjacency& adjacency, int iterations) {
   const Eigen::Index n = normals.rows();
