@@ -121,6 +121,7 @@ nlohmann::json run_case(const std::string& name, const Mesh& mesh, const Eigen::
                            {"total", relief.total_seconds},
                            {"guard_rounds", relief.guard_rounds},
                            {"depth_solves", relief.depth_solves},
+                           {"depth_predictions", relief.depth_predictions},
                            {"guards", relief.guards.size()},
                            {"factorizations", solver->factorizations()}};
   for (const StageTime& stage : relief.seconds) {
@@ -371,9 +372,9 @@ int main(int argc, char** argv) {
   const char* stage_names[] = {"frame",   "locate", "back_handles", "attach",   "connect",
                                "targets", "enhance", "solve",       "depth_fit", "quality"};
   std::ostringstream table;
-  table << "| mesh | vertices | parts | total s | bare factor+solve s | total / bare | guard rounds | depth re-solves |";
+  table << "| mesh | vertices | parts | total s | bare factor+solve s | total / bare | guard rounds | depth re-solves | depth predictions |";
   for (const char* stage : stage_names) table << " " << stage << " s |";
-  table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|---:|";
+  table << " peak MB |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|";
   for (size_t i = 0; i < std::size(stage_names); ++i) table << "---:|";
   table << "---:|\n";
   std::ostringstream resolves;
@@ -392,10 +393,10 @@ int main(int argc, char** argv) {
       continue;
     }
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.2f | %.2f | %.2f | %d | %d |", c.name.c_str(),
+    std::snprintf(line, sizeof line, "| %s | %lld | %d | %.2f | %.2f | %.2f | %d | %d | %d |", c.name.c_str(),
                   r["vertices"].get<long long>(), r["parts"].get<int>(), r["total"].get<double>(),
                   r["bare"].get<double>(), r["total"].get<double>() / r["bare"].get<double>(), r["guard_rounds"].get<int>(),
-                  r["depth_solves"].get<int>());
+                  r["depth_solves"].get<int>(), r["depth_predictions"].get<int>());
     table << line;
     for (const char* stage : stage_names) {
       std::snprintf(line, sizeof line, " %.2f |", r["stages"].value(stage, 0.0));

@@ -191,16 +191,20 @@ TEST_F(Cli, AReportsHandlesStartTheDepthFitWhereItsStarted) {
     EXPECT_EQ(result.exit_code, 0) << result.stderr_text;
     return nlohmann::json::parse(std::ifstream(path("again.json")))["solve"]["depth_fit_start"].get<double>();
   };
-  EXPECT_EQ(report["solve"]["depth_fit_start"].get<double>(), 0.4);  // a first run's: α
-  EXPECT_EQ(started_with(report), 0.4);
+  // A first run's: the compression the search on its first fixed set predicted from α.
+  const double predicted = report["solve"]["depth_fit_start"].get<double>();
+  EXPECT_GT(predicted, 0.4);
+  EXPECT_GT(report["solve"]["depth_predictions"].get<int>(), 0);
+  EXPECT_EQ(started_with(report), predicted);
   report["solve"]["depth_fit_start"] = 0.9;
   EXPECT_EQ(started_with(report), 0.9);
-  // Its own handles object may say it too; without a start, a run starts from α.
+  // Its own handles object may say it too; without a start, a run predicts one from α, as the
+  // first run did (to rounding: the threads the two runs took may differ).
   nlohmann::json sets = report["handles"];
   sets["depth_fit_start"] = 1.1;
   EXPECT_EQ(started_with(sets), 1.1);
   sets.erase("depth_fit_start");
-  EXPECT_EQ(started_with(sets), 0.4);
+  EXPECT_NEAR(started_with(sets), predicted, 1e-9 * predicted);
 }
 
 TEST_F(Cli, FailureLeavesAnExistingOutputUntouched) {

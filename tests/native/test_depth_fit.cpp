@@ -24,6 +24,23 @@ TEST(DepthFit, TheSearchEndsWithinItsToleranceAndKeepsItsSamples) {
   for (const DepthSample& sample : search.samples) EXPECT_DOUBLE_EQ(sample.height, kinked(sample.compression));
 }
 
+TEST(DepthFit, ShortOfTheTargetTheSearchStepsAlongTheSecant) {
+  // A height affine in the compression, with the offset a blob's attachment gives it: after the
+  // first step (in proportion, the plane being the other sample) the secant through the two
+  // solves lands on the target, where steps in proportion would creep towards it.
+  const auto affine = [](double c) { return 0.6 + 0.3 * c; };
+  const double target = 1.05;
+  const DepthSearch search = search_compression(affine, 0.4, affine(0.4), target, DepthSearchParams{});
+  EXPECT_EQ(search.solves, 2);
+  EXPECT_NEAR(search.compression, 1.5, 1e-12);
+  EXPECT_NEAR(search.height, target, 1e-12);
+  // Where the height falls with the compression (the active set), the next step goes to the most
+  // it may give.
+  const auto falling = [](double c) { return c < 0.5 ? c : 0.35; };
+  const DepthSearch fell = search_compression(falling, 0.4, falling(0.4), 0.8, DepthSearchParams{});
+  EXPECT_EQ(fell.samples[2].compression, DepthSearchParams{}.max_compression);
+}
+
 TEST(DepthFit, AnotherTargetStartsWhereTheSamplesPutIt) {
   const std::vector<DepthSample> samples{{0.4, kinked(0.4)}, {1.3, kinked(1.3)}, {1.4, kinked(1.4)}};
   // Between two samples: linear between them, not in proportion to the last one.

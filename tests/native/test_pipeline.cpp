@@ -410,13 +410,14 @@ TEST(Pipeline, AFewEditedHandlesUpdateAKeptFactorization) {
   EXPECT_EQ(updated.guards, fresh.guards);
   EXPECT_LT((updated.depth - fresh.depth).cwiseAbs().maxCoeff(), 1e-8 * fresh.depth.cwiseAbs().maxCoeff());
   // The edit started where the relief it edits was made, and one handle moved the height too
-  // little for the search to take a step; a run given the handles alone starts from α, searches,
-  // and ends like it.
+  // little for the search to take a step; a run given the handles alone predicts its start from
+  // α, and ends like it.
   EXPECT_EQ(updated.depth_fit_start, made_at);
   EXPECT_EQ(updated.depth_solves, 0);
+  EXPECT_EQ(updated.depth_predictions, 0);
   const Relief from_alpha = make_relief(mesh, ReliefParams{}, changed);
-  EXPECT_EQ(from_alpha.depth_fit_start, ReliefParams{}.locate.alpha);
-  EXPECT_GT(from_alpha.depth_solves, 0);
+  EXPECT_GT(from_alpha.depth_fit_start, ReliefParams{}.locate.alpha);
+  EXPECT_GT(from_alpha.depth_predictions, 0);
   testing::expect_like_a_fresh_run(mesh, updated, from_alpha);
 }
 
@@ -441,14 +442,35 @@ TEST(Pipeline, AlphaSetsTheDepthCompressGives) {
     EXPECT_LT(compressed.depth.maxCoeff(), 0.97 * depth);
     EXPECT_NEAR(fitted.depth.maxCoeff(), depth, 1e-9 * depth);
     EXPECT_GT(fitted.compression, alpha);
-    EXPECT_GE(fitted.depth_solves, 1);
-    EXPECT_LE(fitted.depth_solves, 4);
+    EXPECT_GE(fitted.depth_predictions, 1);
+    EXPECT_LE(fitted.depth_predictions + fitted.depth_solves, 4);
     EXPECT_NEAR(fitted.depth_correction, 1.0, 0.01);
     EXPECT_EQ(compressed.compression, alpha);
     expect_relief_invariants(mesh, fitted);
     // The initial location is still the one at α.
     EXPECT_LT((fitted.located - compressed.located).cwiseAbs().maxCoeff(), 1e-12);
   }
+}
+
+TEST(Pipeline, APredictedStartSavesTheGuardRoundsAtAlpha) {
+  // A blob seen at a slant: at α the solve pulls many seen vertices behind the plane, at the
+  // compression that gives α's depth far fewer. Predicting that compression on the first fixed set
+  // spares the rounds at α and their factorizations; the relief is the one a run from α makes,
+  // within the search's tolerance, at the same height.
+  const Mesh mesh = shapes::blob_with_vertices(20000);;
+  ReliefParams params = with_method(Method::Paper, 0.7);
+  params.frame.view = Eigen::Vector3d(0.5, 0.3, -0.8);
+  params.solve.threads = 1;
+  const Relief predicted = make_relief(mesh, params);
+  HandleSets from_alpha_handles = predicted.handles;
+  from_alpha_handles.depth_fit_start = 0.7;
+  const Relief from_alpha = make_relief(mesh, params, from_alpha_handles);
+  EXPECT_EQ(from_alpha.depth_fit_start, 0.7);
+  EXPECT_GT(predicted.depth_fit_start, 0.7);
+  EXPECT_GE(predicted.depth_predictions, 1);
+  EXPECT_LT(predicted.factored_because.size(), from_alpha.factored_because.size());
+  testing::expect_like_a_fresh_run(mesh, predicted, from_alpha);
+  expect_relief_invariants(mesh, predicted);
 }
 
 TEST(Pipeline, HiddenDepthGivesTheSeenFacesMoreOfTheModelAtTheSameDepth) {
@@ -511,18 +533,18 @@ namespace {
 TEST(Pipeline, ALiveReSolveStartsItsDepthFitWhereTheLastOneEnded) {
   // The skeleton's attachment costs a third of its depth: a fresh run searches the compression
   // from α; a re-solve at a nearby α starts where the last fit's solves put its height, and needs
-  // fewer solves for the same height; at the same α (another β), where the last fit ended.
+  // fewer steps for the same height; at the same α (another β), where the last fit ended.
   const Mesh mesh = shapes::skeleton(3);
   ReliefSolver solver(mesh, with_method(Method::Paper, 0.35));
   const Relief first = solver.relief();
-  ASSERT_GE(first.depth_solves, 1) << "the model no longer makes the search work";
-  EXPECT_EQ(first.depth_fit_start, 0.35);
+  ASSERT_GE(first.depth_predictions, 1) << "the model no longer makes the search work";
+  EXPECT_GT(first.depth_fit_start, 0.35);
   for (const double alpha : {0.38, 0.33, 0.45}) {
     SCOPED_TRACE(alpha);
     const Relief& live = solver.resolve_alpha(alpha, std::nullopt);
     EXPECT_GT(live.depth_fit_start, alpha);  // the attachment's cost, known from the last fit
     const Relief fresh = make_relief(mesh, with_method(Method::Paper, alpha), first.handles);
-    EXPECT_LT(live.depth_solves, fresh.depth_solves);
+    EXPECT_LT(live.depth_solves + live.depth_predictions, fresh.depth_solves + fresh.depth_predictions);
     expect_like_a_fresh_run(mesh, live, fresh);
     expect_relief_invariants(mesh, live);
   }

@@ -11,8 +11,9 @@ struct HandleSets {
   std::vector<int> attaching;   // handles moved onto the plane (target depth 0)
   std::vector<int> connection;  // handles that keep separate parts together
   // The compression the depth fit starts from (in (0, 2]): a relief made from these handles is
-  // the one made where its search started, to rounding. None: a run starts from α, a re-solve of
-  // edited handles from the compression of the relief it edits.
+  // the one made where its search started, to rounding. None: a run predicts its start from α
+  // (as a first run does), a re-solve of edited handles starts from the compression of the relief
+  // it edits.
   std::optional<double> depth_fit_start;
 };
 

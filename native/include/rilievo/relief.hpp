@@ -78,8 +78,9 @@ struct Relief {
   int guard_rounds = 0;
   double residual = 0.0;  // of the last solve's free rows, relative: checked below 1e-8
   double compression = 0.0;       // the compression the relief was solved at: α, or what gives α's depth
-  double depth_fit_start = 0.0;   // the compression the depth fit started from: α, or on an α or β re-solve where earlier fits put its height
+  double depth_fit_start = 0.0;   // the compression the depth fit's guarded solves started from: as given, where earlier fits put its height (an α or β re-solve), or as predicted from α
   int depth_solves = 0;           // re-solves that search took
+  int depth_predictions = 0;      // back-substitutions that predicted its start (a fit with none given)
   double depth_correction = 1.0;  // the last < 1 % of the depth, closed by scaling
   double beta = 0.0;     // as resolved
   double hidden_depth = 1.0;  // as resolved

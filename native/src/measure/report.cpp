@@ -110,6 +110,7 @@ nlohmann::json report_json(const Relief& relief) {
         {"compression", relief.compression},
         {"depth_fit_start", relief.depth_fit_start},
         {"depth_solves", relief.depth_solves},
+        {"depth_predictions", relief.depth_predictions},
         {"depth_correction", relief.depth_correction},
         {"threads", relief.threads},
         {"factorizations", relief.factored_because.size()},

@@ -291,11 +291,14 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
     made.thin_faces = kept.thin_faces;
     made.thin_area_mm2 = kept.thin_area_mm2;
     top = kept_top(kept, cell, s.x, s.y);
-    // The level set rounds the highest point off by up to a voxel; the heights scaled back (the
-    // plane stays where it is) put the top exactly at the depth asked for.
+    // The kept surface's top is the relief's (kept_surface scaled it there), unless the
+    // simplification took its highest vertex: then scaled again, by less than its tolerance.
+    made.top_scale = kept.top_scale;
     const double highest = top.vertices.col(2).maxCoeff(), wanted = relief_mm.vertices.col(2).maxCoeff();
-    made.top_scale = wanted / highest;
-    top.vertices.col(2) *= made.top_scale;
+    if (highest != wanted) {
+      made.top_scale *= wanted / highest;
+      top.vertices.col(2) *= wanted / highest;
+    }
   } else {
     const Terrain front = adaptive_front(s.x, s.y, s.height, cell, 0.1 * params.resolution_mm);
     made.front_points = front.points;

@@ -25,6 +25,7 @@ struct KeptSurface {
   int thin_faces = 0;        // faces of the relief in parts thinner than the resolution: thickened
   double thin_area_mm2 = 0.0;
   int holes_closed = 0;      // boundary loops of the relief closed before the sign was taken
+  double top_scale = 1.0;    // the heights' scale that put the level set's top at the relief's
 };
 
 // The relief (millimetres, relief frame) at `resolution_mm`: voxels of that, parts thinner

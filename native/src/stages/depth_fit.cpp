@@ -15,6 +15,7 @@ DepthSearch search_compression(const std::function<double(double)>& height, doub
   int kept_side = 0;  // which end the last step replaced: −1 low, +1 high
   double best_c = c, best_f = f;
   while (search.solves < params.max_solves && std::abs(f) > params.tolerance * target) {
+    const double c_below = low, f_below = f_low;  // the last solve below the target, or the plane
     if (f < 0.0) {
       if (c >= params.max_compression) break;  // the most it may give
       low = c, f_low = f;
@@ -25,9 +26,13 @@ DepthSearch search_compression(const std::function<double(double)>& height, doub
       if (kept_side == 1) f_low *= 0.5;
       kept_side = 1;
     }
-    const double h = f + target;
+    // Before the bracket closes, every solve fell short: the secant through the last two of them
+    // (the plane first), as the height is nearly affine in the compression, with an offset that
+    // makes a step in proportion far too short (a blob of 164k vertices: 94 %, 94.0 %, 94.3 % of
+    // the height at compressions 1.07, 1.14, 1.21).
+    const double slope = (f - f_below) / (c - c_below);
     double next = f_high ? low - f_low * (high - low) / (*f_high - f_low)
-                         : std::min(params.max_compression, c * target / std::max(h, 1e-300));
+                         : std::min(params.max_compression, slope > 0.0 ? c - f / slope : params.max_compression);
     if (!(next > low && (next < high || (!f_high && next == params.max_compression)))) next = 0.5 * (low + high);
     c = next;
     f = height(c) - target;

@@ -143,15 +143,16 @@ struct ReliefSolver::State {
   void locate_model();
   void select_handles(const std::optional<HandleSets>& given, double t);
   void choose_attach_threshold();
-  // What a change of α, β or handles redoes, its solves starting from `start` (the compression).
-  void deform_and_finish(Measure measured, double start);
-  double resolve_start() const;  // where a re-solve's depth fit starts
+  // What a change of α, β or handles redoes, its solves starting from `start` (the compression);
+  // without one, from α and the compression the start's fixed set predicts (fit_depth).
+  void deform_and_finish(Measure measured, std::optional<double> start);
+  std::optional<double> resolve_start() const;  // where a re-solve's depth fit starts
   void compress_by(double factor);
   void set_targets();
   void enhance();
-  void solve(bool depth_order);  // from the location's guards
+  void solve(bool depth_order, bool guarded = true);  // from the location's guards; its rounds unless not guarded
   AttachOptions attach_options(bool depth_order) const;
-  void fit_depth();  // solves again at the compression that gives α's depth
+  void fit_depth(bool predict);  // solves again at the compression that gives α's depth
   void fit_normals(const StepFn& step);  // the ams baseline
   void measure();
   void finish();
@@ -169,7 +170,7 @@ void ReliefSolver::State::run(const std::optional<HandleSets>& given) {
   relief.t = params.attach.t.value_or(paper_attach_threshold);
   if (solves() && !given && !params.attach.t && prepared.facts.input_parts.count > 1) return choose_attach_threshold();
   if (solves()) select_handles(given, relief.t);
-  deform_and_finish(Measure::Quality, given ? given->depth_fit_start.value_or(params.locate.alpha) : params.locate.alpha);
+  deform_and_finish(Measure::Quality, given ? given->depth_fit_start : std::nullopt);
 }
 
 // The paper's t, tuned on models of one part, makes attaching points of the highest and lowest
@@ -186,7 +187,7 @@ void ReliefSolver::State::choose_attach_threshold() {
     Relief relief;
   };
   select_handles(std::nullopt, paper_attach_threshold);
-  deform_and_finish(Measure::Quality, params.locate.alpha);
+  deform_and_finish(Measure::Quality, std::nullopt);
   Made paper{selected, solved, relief};
   relief.t = strict_attach_threshold;
   select_handles(std::nullopt, strict_attach_threshold);
@@ -195,7 +196,7 @@ void ReliefSolver::State::choose_attach_threshold() {
   const bool same_handles = strict_handles.back == paper_handles.back && strict_handles.attaching == paper_handles.attaching &&
                             strict_handles.connection == paper_handles.connection;
   if (!same_handles) {
-    deform_and_finish(Measure::Quality, params.locate.alpha);
+    deform_and_finish(Measure::Quality, std::nullopt);
     const Quality &strict = relief.quality, &loose = paper.relief.quality;
     // Touching parts may end up to 5 % farther apart than ε (the tests' measure) before it counts.
     const bool stricter_is_nearer = strict.mna_deg < loose.mna_deg && strict.front_cut <= loose.front_cut &&
@@ -318,18 +319,21 @@ void ReliefSolver::State::select_handles(const std::optional<HandleSets>& given,
   });
 }
 
-void ReliefSolver::State::deform_and_finish(Measure measured, double start) {
-  compress_by(solves() && params.locate.alpha_sets_depth ? start : params.locate.alpha);
+void ReliefSolver::State::deform_and_finish(Measure measured, std::optional<double> start) {
+  const bool fits = solves() && params.locate.alpha_sets_depth;
+  compress_by(fits && start ? *start : params.locate.alpha);
   relief.depth_fit_start = located.compression;
   if (solves()) {
     stage("targets", [&] { set_targets(); });
     stage("enhance", [&] { enhance(); });
     // With α setting the depth, the search's solves need the height only: the depth order is
-    // kept once, at the compression found.
-    stage("solve", [&] { solve(!params.locate.alpha_sets_depth); });
-    relief.depth_solves = 0;
+    // kept once, at the compression found. A fit that predicts its start leaves the guard rounds
+    // for the compression predicted.
+    const bool predict = fits && !start;
+    stage("solve", [&] { solve(!params.locate.alpha_sets_depth, !predict); });
+    relief.depth_solves = relief.depth_predictions = 0;
     relief.depth_correction = 1.0;
-    if (params.locate.alpha_sets_depth) stage("depth_fit", [&] { fit_depth(); });
+    if (fits) stage("depth_fit", [&] { fit_depth(predict); });
   } else if (params.method == Method::Ams) {
     stage("ams", [&] { fit_normals(stage_steps("ams", progress)); });
   } else {
@@ -400,37 +404,64 @@ AttachOptions ReliefSolver::State::attach_options(bool depth_order) const {
   return options;
 }
 
-void ReliefSolver::State::solve(bool depth_order) {
+void ReliefSolver::State::solve(bool depth_order, bool guarded) {
   solved.rhs = kept.system->rhs(solved.divergences, located.location.positions.col(2));
-  solved.attachment = attach(*kept.factorizations, *kept.system, solved.rhs, solved.constraints, located.location, attach_options(depth_order));
+  AttachOptions options = attach_options(depth_order);
+  if (!guarded) options.max_rounds = 0;
+  solved.attachment = attach(*kept.factorizations, *kept.system, solved.rhs, solved.constraints, located.location, options);
 }
 
 // α's depth is what `compress` gives at α: α times the model's depth in front of the plane. The
 // attachment moves the back onto the plane and takes the front with it, so the relief made at
 // compression α is shallower; the search solves again at other compressions (same handles, same
 // factorizations) until its height is within 1 %, and the rest is closed by scaling the depths
-// (the plane and the attaching points stay at 0). A first run or a handle edit starts from α; a
-// Live re-solve (α, β) from where the earlier fits' solves put its height (resolve_start), which
-// a small change leaves within the tolerance or one step of it.
-void ReliefSolver::State::fit_depth() {
+// (the plane and the attaching points stay at 0). A handle edit starts where the relief it edits
+// was made; a Live re-solve (α, β) from where the earlier fits' solves put its height
+// (resolve_start), which a small change leaves within the tolerance or one step of it.
+//
+// A fit with no such start predicts one: the same search on the fixed set the solves start from
+// (the handles and the vertices the location put behind the plane), whose factorization the first
+// solve made, so each step is a back-substitution. The guard rounds, whose fixed sets each cost a
+// factorization (the horse's grow by 1,295 vertices at α and 552 at the compression found), are
+// then run once, at the compression predicted, which the report gives as where the fit started.
+void ReliefSolver::State::fit_depth(bool predict) {
   const double target = params.locate.alpha * located.location.depth.maxCoeff();
-  if (target > 0.0) {
-    const DepthSearch search = search_compression(
-        [&](double c) {
-          compress_by(c);
-          set_targets();
-          enhance();
-          solve(false);
-          return solved.attachment.depth.maxCoeff();
-        },
-        located.compression, solved.attachment.depth.maxCoeff(), target, DepthSearchParams{});
-    relief.depth_solves = search.solves;
-    // Kept across Live re-solves: another β or α moves the height at each compression only a
-    // little, and more solves bracket more heights.
+  // Kept across Live re-solves: another β or α moves the height at each compression only a
+  // little, and more solves bracket more heights. The predictions' heights are a little off the
+  // guarded ones (by the guards' pull), near enough for a start.
+  const auto keep_samples = [&](const std::vector<DepthSample>& samples) {
     std::vector<DepthSample>& kept_samples = solved.depth_samples;
-    kept_samples.insert(kept_samples.end(), search.samples.begin(), search.samples.end());
+    kept_samples.insert(kept_samples.end(), samples.begin(), samples.end());
     constexpr size_t kept_at_most = 16;
     if (kept_samples.size() > kept_at_most) kept_samples.erase(kept_samples.begin(), kept_samples.end() - kept_at_most);
+  };
+  // The relief's height solved again at compression c, with its guard rounds or without.
+  const auto height_at = [&](double c, bool guarded) {
+    compress_by(c);
+    set_targets();
+    enhance();
+    solve(false, guarded);
+    return solved.attachment.depth.maxCoeff();
+  };
+  if (predict) {
+    if (target > 0.0) {
+      const DepthSearch prediction =
+          search_compression([&](double c) { return height_at(c, false); }, located.compression,
+                             solved.attachment.depth.maxCoeff(), target, DepthSearchParams{});
+      relief.depth_predictions = prediction.solves;
+      relief.depth_fit_start = located.compression;
+      keep_samples(prediction.samples);
+    }
+    // Its last solve is the first of the rounds at that compression.
+    const Attachment unguarded = std::move(solved.attachment);
+    solved.attachment = attach(*kept.factorizations, *kept.system, solved.rhs, solved.constraints, located.location,
+                               attach_options(false), &unguarded);
+  }
+  if (target > 0.0) {
+    const DepthSearch search = search_compression([&](double c) { return height_at(c, true); }, located.compression,
+                                                  solved.attachment.depth.maxCoeff(), target, DepthSearchParams{});
+    relief.depth_solves = search.solves;
+    keep_samples(search.samples);
   }
   const Attachment searched = std::move(solved.attachment);
   solved.attachment = attach(*kept.factorizations, *kept.system, solved.rhs, solved.constraints, located.location, attach_options(true), &searched);
@@ -446,8 +477,8 @@ void ReliefSolver::State::fit_depth() {
 // more height), so from those solves rather than in proportion to the last one. What the relief
 // and its solve hold, not the location: of a model of several parts made at two t, the location
 // is the last one's and the relief the one kept.
-double ReliefSolver::State::resolve_start() const {
-  if (solved.depth_samples.empty()) return params.locate.alpha;
+std::optional<double> ReliefSolver::State::resolve_start() const {
+  if (solved.depth_samples.empty()) return std::nullopt;
   if (params.locate.alpha == relief.params.locate.alpha) return relief.compression;
   const double target = params.locate.alpha * located.location.depth.maxCoeff();
   return std::clamp(predict_compression(solved.depth_samples, target), 1e-3, DepthSearchParams{}.max_compression);
