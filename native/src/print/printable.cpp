@@ -296,8 +296,9 @@ Mesh plate_solid(const Mesh& relief_mm, const PrintParams& params, HeightMap* he
     made.top_scale = kept.top_scale;
     const double highest = top.vertices.col(2).maxCoeff(), wanted = relief_mm.vertices.col(2).maxCoeff();
     if (highest != wanted) {
-      made.top_scale *= wanted / highest;
-      top.vertices.col(2) *= wanted / highest;
+      const double again = wanted / highest;
+      made.top_scale *= again;
+      top.vertices.col(2) *= again;
     }
   } else {
     const Terrain front = adaptive_front(s.x, s.y, s.height, cell, 0.1 * params.resolution_mm);

@@ -475,10 +475,13 @@ KeptSurface kept_surface(const Mesh& relief_mm, double resolution_mm, const Step
   // plane stays where it is) put the top at the relief's. Before the simplification, whose
   // checks then see the coordinates the solid keeps: scaled after them, two faces that touched
   // within a rounding could cross by one (DamagedHelmet at 120 mm).
+  // The highest points are put at the relief's top exactly, which the scale alone may miss by a
+  // rounding: plate_solid then has nothing to scale again.
   double highest = 0.0;
   for (const Eigen::Vector3d& p : points) highest = std::max(highest, p.z());
-  out.top_scale = relief_mm.vertices.col(2).maxCoeff() / highest;
-  for (Eigen::Vector3d& p : points) p.z() *= out.top_scale;
+  const double wanted = relief_mm.vertices.col(2).maxCoeff();
+  out.top_scale = wanted / highest;
+  for (Eigen::Vector3d& p : points) p.z() = p.z() == highest ? wanted : p.z() * out.top_scale;
   out.lean = simplify_within(points, faces, 0.25 * resolution_mm, h, step_range(step, 0.42, 1.0));
   out.surface = {vertices_from_rows(points), faces_from_rows(faces)};
   return out;
