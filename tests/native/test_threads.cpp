@@ -49,21 +49,28 @@ TEST(Threads, ParallelStagesGiveWhatOneThreadGives) {
 
 TEST(Threads, SolversOnTwoThreadsAtOnceAgreeWithOneAlone) {
   // Two reliefs made at once on threads of their own (as two Blender jobs may run), then one
-  // after the other: each thread's run is independent of the other's.
+  // after the other: each thread's run is independent of the other's. Each run is held to one
+  // thread: left to the cores free, a run beside another (or beside ctest's other tests) may take
+  // fewer threads than it takes alone, and a different sum order moves the depth fit's steps by
+  // a rounding, which is not what this test is about.
   const Mesh mesh = shapes::blob_with_vertices(20000);
-  ReliefParams flatter;
+  ReliefParams params;
+  params.solve.threads = 1;
+  ReliefParams flatter = params;
   flatter.locate.alpha = 0.25;
   Relief first, second;
-  std::thread a([&] { first = make_relief(mesh, ReliefParams{}); });
+  std::thread a([&] { first = make_relief(mesh, params); });
   std::thread b([&] {
     ReliefSolver solver(mesh, flatter);
     second = solver.resolve_beta(3.0);
   });
   a.join();
   b.join();
-  const Relief alone = make_relief(mesh, ReliefParams{});
+  const Relief alone = make_relief(mesh, params);
   ReliefSolver solver(mesh, flatter);
   const Relief second_alone = solver.resolve_beta(3.0);
+  EXPECT_EQ(first.threads, 1);
+  EXPECT_EQ(second.threads, 1);
   EXPECT_LT((first.vertices - alone.vertices).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((second.vertices - second_alone.vertices).cwiseAbs().maxCoeff(), 1e-9);
 }
