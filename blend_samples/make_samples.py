@@ -3,6 +3,8 @@
 suzanne.blend  Blender's Suzanne (her eyes are separate parts), a camera in front of her.
 figure.blend   A figure of separate primitives that touch (body, head, arms reaching forward and out,
                hands, legs), and a camera: its hands stand off the body, so it has handles to attach.
+scene.blend    A shot: four objects at depths from 5 to 14 m (a sphere, Suzanne, a torus, a cone), each
+               with its own material and UV map, seen by a perspective camera with its lens shifted.
 Both render with Cycles on the CPU without denoising (Debian's Blender has no OpenImageDenoise).
 """
 import math
@@ -94,5 +96,34 @@ def figure():
     save("figure.blend")
 
 
+def shot():
+    scene = empty_scene()
+    # (name, operator, location, rotation in degrees, colour); the camera looks along +y from y = −8.
+    objects = (
+        ("Sphere", bpy.ops.mesh.primitive_uv_sphere_add, (-2.0, -2.0, 1.0), (0, 0, 0), (0.8, 0.25, 0.2)),
+        ("Suzanne", bpy.ops.mesh.primitive_monkey_add, (0.3, 0.5, 1.7), (0, 0, 15), (0.85, 0.7, 0.4)),
+        ("Torus", bpy.ops.mesh.primitive_torus_add, (2.7, 3.0, 2.3), (70, 0, 20), (0.25, 0.5, 0.8)),
+        ("Cone", bpy.ops.mesh.primitive_cone_add, (-0.2, 5.0, 0.4), (0, 0, 0), (0.3, 0.7, 0.35)),
+    )
+    for name, add, location, rotation, colour in objects:
+        add(location=location, rotation=[math.radians(a) for a in rotation])
+        obj = bpy.context.active_object
+        obj.name = name
+        material = bpy.data.materials.new(name)
+        material.use_nodes = True
+        material.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (*colour, 1.0)
+        obj.data.materials.append(material)
+        if name != "Cone":  # its flat base stays flat
+            bpy.ops.object.shade_smooth()
+    camera_and_light(scene, (0.0, -8.0, 1.8), (88.0, 0.0, 0.0), (3.0, -4.0, 8.0))
+    camera = scene.camera.data
+    camera.lens = 35.0
+    camera.sensor_fit = "HORIZONTAL"
+    camera.shift_x = 0.06
+    camera.clip_end = 40.0
+    save("scene.blend")
+
+
 suzanne()
 figure()
+shot()

@@ -57,6 +57,12 @@ if(RILIEVO_BUILD_PYTHON)
                                       --package ${PROJECT_BINARY_DIR}/addon ${RILIEVO_SAMPLES})
   endif()
   set_tests_properties(Blender34.Addon Bpy45.Addon PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+  # scene.blend and its perspective relief rendered by Cycles, their silhouettes compared; the
+  # pictures stay in build/scene_render/ to be looked at.
+  add_test(NAME Blender34.SceneRender COMMAND ${RILIEVO_HEADLESS} blender ${BLENDER_EXECUTABLE}
+           ${CMAKE_CURRENT_SOURCE_DIR}/blender/scene_render.py --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip
+           ${RILIEVO_SAMPLES} --out ${PROJECT_BINARY_DIR}/scene_render)
+  set_tests_properties(Blender34.SceneRender PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
   # Preloaded so the out-of-memory check can make large allocations fail (nothing changes until it
   # asks). Not into Debian's Blender 3.4, whose jemalloc cannot start under another malloc.
   set(RILIEVO_FAILING_ALLOCATIONS "LD_PRELOAD=$<TARGET_FILE:rilievo_large_allocations_fail>")
@@ -108,21 +114,35 @@ if(RILIEVO_BUILD_PYTHON)
                    --meshes ${PROJECT_SOURCE_DIR}/../shared/meshes --views ${CMAKE_CURRENT_SOURCE_DIR}/data/shared_views.json
                    --alpha 0.35 0.7)
   set_tests_properties(Bpy45.Measures PROPERTIES TIMEOUT 900 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
+  # The same, seen in perspective from an eye two diagonals away: rays cast towards the eye.
+  add_test(NAME Bpy45.MeasuresFromAnEye
+           COMMAND ${RILIEVO_HEADLESS} bpy ${RILIEVO_BPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/blender/independent_measures.py
+                   --cli $<TARGET_FILE:rilievo> --shapes $<TARGET_FILE:rilievo_shapes>
+                   --meshes ${PROJECT_SOURCE_DIR}/../shared/meshes --views ${CMAKE_CURRENT_SOURCE_DIR}/data/shared_views.json
+                   --alpha 0.35 --eye-distance 2)
+  set_tests_properties(Bpy45.MeasuresFromAnEye PROPERTIES TIMEOUT 900 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed")
 endif()
 
 if(RILIEVO_BUILD_PYTHON)
-  # The real UI under Xvfb: the panel's Make Relief, run the way a click runs it, and a screenshot.
-  add_test(NAME Blender34.Gui
-           COMMAND xvfb-run -a -s "-screen 0 1600x1000x24"
-                   env -u PYENV_VERSION PATH=/usr/local/bin:/usr/bin:/bin
-                   ${BLENDER_EXECUTABLE} --factory-startup --enable-event-simulate
-                   ${PROJECT_SOURCE_DIR}/blend_samples/suzanne.blend
-                   --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/gui_test.py --
-                   --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --screenshot ${PROJECT_BINARY_DIR}/gui_screenshot.png)
-  # Four screenshots, then four long runs ended early (one of which runs to its end) drawn by
-  # software GL: minutes on a loaded machine.
-  set_tests_properties(Blender34.Gui PROPERTIES TIMEOUT 900 FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed;Traceback"
-                       ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/gui_user/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/gui_user/config")
+  # The real UI under Xvfb (Blender 3.4 with a window on SAMPLE, running SCRIPT, its screenshot
+  # to SHOT), in a user folder of its own.
+  function(rilievo_window_test name sample script shot timeout)
+    add_test(NAME ${name}
+             COMMAND xvfb-run -a -s "-screen 0 1600x1000x24"
+                     env -u PYENV_VERSION PATH=/usr/local/bin:/usr/bin:/bin
+                     ${BLENDER_EXECUTABLE} --factory-startup --enable-event-simulate
+                     ${PROJECT_SOURCE_DIR}/blend_samples/${sample}
+                     --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/${script} --
+                     --zip ${PROJECT_BINARY_DIR}/rilievo_addon.zip --screenshot ${PROJECT_BINARY_DIR}/${shot})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} FAIL_REGULAR_EXPRESSION "[1-9][0-9]* failed;Traceback"
+                         ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/${name}_user/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/${name}_user/config")
+  endfunction()
+  # The panel's Make Relief, run the way a click runs it, and screenshots; then four long runs
+  # ended early (one of which runs to its end) drawn by software GL: minutes on a loaded machine.
+  rilievo_window_test(Blender34.Gui suzanne.blend gui_test.py gui_screenshot.png 900)
+  # scene.blend's four objects made into one perspective relief from the panel, and a screenshot
+  # of the reliefs in the camera's view.
+  rilievo_window_test(Blender34.GuiScene scene.blend gui_scene.py gui_scene.png 600)
 endif()
 
 if(RILIEVO_BUILD_PYTHON AND RILIEVO_SANITIZE MATCHES "thread")

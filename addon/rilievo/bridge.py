@@ -1,4 +1,6 @@
 """Blender mesh data to and from NumPy, in bulk (foreach_get / foreach_set), and vertex groups."""
+import json
+
 import bpy
 import numpy as np
 
@@ -111,6 +113,19 @@ def relief_collection(scene):
     if collection.name not in scene.collection.children:
         scene.collection.children.link(collection)
     return collection
+
+
+def relief_set(relief):
+    """The reliefs made together with `relief` (itself among them), in the order of their sources:
+    the objects that carry its set token. A relief whose set has lost a member is refused by the
+    caller, which compares the count with its sources'."""
+    token = relief.get("rilievo_set")
+    if token is None:
+        return [relief]
+    members = {obj.get("rilievo_source"): obj for obj in bpy.data.objects
+               if obj.get("rilievo_set") == token and obj.users_collection}
+    order = json.loads(relief["rilievo_sources"]) if "rilievo_sources" in relief else [relief.get("rilievo_source")]
+    return [members[name] for name in order if name in members]
 
 
 def write_groups(obj, handles):

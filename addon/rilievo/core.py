@@ -92,6 +92,48 @@ def world_positions(local, matrix_world):
     return local @ matrix[:3, :3].T + matrix[:3, 3]
 
 
+def outside_clip(eye, view, corners, clip_start, clip_end):
+    """Why a camera at `eye` looking along `view` would not render the box of `corners` whole
+    (nearer than its clip start, or beyond its clip end), or None."""
+    axis = np.asarray(view, dtype=float) / np.linalg.norm(view)
+    depths = (np.asarray(corners, dtype=float) - np.asarray(eye, dtype=float)) @ axis
+    if depths.min() < clip_start:
+        return f"reaches nearer to the camera than its clip start ({clip_start:g})"
+    if depths.max() > clip_end:
+        return f"reaches beyond the camera's clip end ({clip_end:g})"
+    return None
+
+
+def join_meshes(parts):
+    """Several (vertices, triangles) as one: the vertices in turn, each one's triangles renumbered
+    to its own. Returns the joined vertices, triangles and each part's vertex count."""
+    counts = [len(vertices) for vertices, _ in parts]
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    vertices = np.concatenate([np.asarray(v, dtype=np.float64) for v, _ in parts])
+    triangles = np.concatenate([np.asarray(t, dtype=np.int64) + offset for (_, t), offset in zip(parts, offsets)])
+    return vertices, triangles, counts
+
+
+def split_rows(rows, counts):
+    """The joined rows back in turn, one array per part."""
+    return np.split(np.asarray(rows), np.cumsum(counts)[:-1])
+
+
+def split_handles(handles, counts):
+    """Handle sets of the joined vertices as one handle dict per part, in each part's own indices."""
+    bounds = np.concatenate([[0], np.cumsum(counts)])
+    parts = []
+    for first, end in zip(bounds[:-1], bounds[1:]):
+        parts.append({name: [int(i) - int(first) for i in handles[name] if first <= int(i) < end] for name in GROUPS})
+    return parts
+
+
+def join_handles(parts, counts):
+    """Each part's handle sets (its own indices) as those of the joined vertices."""
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    return {name: [int(i) + int(offset) for part, offset in zip(parts, offsets) for i in part[name]] for name in GROUPS}
+
+
 def handle_sets(memberships):
     """{'back': indices, ...} from {'back': boolean array, ...} (vertices in each group)."""
     return {name: np.flatnonzero(members).astype(np.int64).tolist() for name, members in memberships.items()}

@@ -29,16 +29,18 @@ class Request:
     """What an operator hands the worker and gets back. It names the objects it came from rather
     than holding them: the worker's run may outlive them (deleted, or undone)."""
 
-    def __init__(self, source, vertices, triangles, params):
-        self.source_name = source.name
+    def __init__(self, sources, vertices, triangles, params, counts=None):
+        self.source_names = [source.name for source in sources]
+        self.source_name = self.source_names[0]  # what the messages name
         self.vertices = vertices
         self.triangles = triangles
         self.params = params
+        self.counts = counts if counts is not None else [len(vertices)]  # each source's vertices, in turn
         self.handles = None
-        self.corners = None  # the source's topology as read (bridge.evaluated_triangles)
+        self.corners = None  # per source, its topology as read (bridge.evaluated_triangles)
         self.live = False
         self.solver = None
-        self.relief_name = None
+        self.relief_names = []  # a re-solve's reliefs, one per source
 
     def run(self, progress=None, cancel=None):
         listening = {"progress": progress, "cancel": cancel}
@@ -69,9 +71,10 @@ class Request:
     def gone(self):
         """Why the scene can no longer take this request's result: an object it came from was
         deleted. None while they are all there."""
-        for name, role in ((self.source_name, "source"), (self.relief_name, "relief")):
-            if name is not None and name not in bpy.data.objects:
-                return f"the {role} '{name}' was deleted while Rilievo worked: nothing was added"
+        for names, role in ((self.source_names, "source"), (self.relief_names, "relief")):
+            for name in names:
+                if name not in bpy.data.objects:
+                    return f"the {role} '{name}' was deleted while Rilievo worked: nothing was added"
         return None
 
 
@@ -81,10 +84,12 @@ class PrintRequest(Request):
     (`mm_per_unit`), so that without a size the solid keeps the model's size in the scene, and its
     lengths in input units with it; the solid comes back in scene units."""
 
-    def __init__(self, source, vertices, triangles, params, print_params, mm_per_unit, export_path, height_map_path):
+    def __init__(self, sources, vertices, triangles, params, print_params, mm_per_unit, export_path, height_map_path):
         scaled = {name: value * mm_per_unit if value is not None and name in LENGTHS_IN_INPUT_UNITS else value
                   for name, value in params.items()}
-        super().__init__(source, vertices * mm_per_unit, triangles, scaled)
+        if params.get("eye") is not None:  # a position: in millimetres with the model
+            scaled["eye"] = tuple(mm_per_unit * np.asarray(params["eye"], dtype=float))
+        super().__init__(sources, vertices * mm_per_unit, triangles, scaled)
         self.print_params = print_params
         self.mm_per_unit = mm_per_unit
         self.export_path = export_path
@@ -182,22 +187,41 @@ def skip_save(prop):
     return function(**keywords)
 
 
-def view_and_up(context, settings, obj):
+def view_up_and_eye(context, settings, objects):
+    """The view, the up vector and, seen in perspective, the eye (None: orthographic). A
+    perspective camera's rays all start at its location, whatever its sensor fit, lens shift or
+    focal length, which only say where on its image a ray lands: the relief takes the location and
+    the axis. Its clip range must hold every object whole, or the render would cut what the
+    relief keeps."""
     if settings.view_source == "CAMERA":
         camera = context.scene.camera
         if camera is None:
             raise ValueError("the scene has no camera: add one, or take the view from the viewport or an axis")
         view, up = core.view_from_rotation(np.array(camera.matrix_world.to_3x3()))
-        corners = [obj.matrix_world @ Vector(corner) for corner in obj.bound_box]
-        if core.looks_away(np.array(camera.matrix_world.translation), view, np.array(corners)):
-            raise ValueError(f"the camera '{camera.name}' looks away from '{obj.name}'")
-        return view, up
+        eye = np.array(camera.matrix_world.translation, dtype=float)
+        for obj in objects:
+            corners = np.array([obj.matrix_world @ Vector(corner) for corner in obj.bound_box])
+            if core.looks_away(eye, view, corners):
+                raise ValueError(f"the camera '{camera.name}' looks away from '{obj.name}'")
+        if camera.type != "CAMERA" or camera.data.type == "ORTHO":
+            return view, up, None
+        if camera.data.type != "PERSP":
+            raise ValueError(f"the camera '{camera.name}' is panoramic: Rilievo takes perspective and orthographic "
+                             f"cameras")
+        for obj in objects:
+            corners = np.array([obj.matrix_world @ Vector(corner) for corner in obj.bound_box])
+            clipped = core.outside_clip(eye, view, corners, camera.data.clip_start, camera.data.clip_end)
+            if clipped:
+                raise ValueError(f"'{obj.name}' {clipped} of '{camera.name}'")
+        return view, up, tuple(float(c) for c in eye)
     if settings.view_source == "VIEWPORT":
         region = getattr(context, "region_data", None) or viewport_region(context)
         if region is None:
             raise ValueError("no 3D viewport to take the view from")
-        return core.view_from_rotation(np.array(region.view_rotation.to_matrix()))
-    return core.view_from_axis(settings.axis)
+        view, up = core.view_from_rotation(np.array(region.view_rotation.to_matrix()))
+        eye = tuple(float(c) for c in region.view_matrix.inverted().translation) if region.is_perspective else None
+        return view, up, eye
+    return (*core.view_from_axis(settings.axis), None)
 
 
 def viewport_region(context):
@@ -219,17 +243,34 @@ def redraw_panels(context):
                         region.tag_redraw()
 
 
-def source_request(context, obj, settings):
-    reason = mesh_refusal(obj)  # poll's, for a caller that skipped it
-    if reason:
-        raise ValueError(reason)
-    vertices, triangles, corners = bridge.evaluated_triangles(context, obj)
-    if len(triangles) == 0:
-        raise ValueError(f"'{obj.name}' has no faces")
-    view, up = view_and_up(context, settings, obj)
+def scene_sources(context):
+    """The objects a relief is made of: the active mesh, then the other selected meshes by name.
+    A scene's cameras and lights may be selected with them, and the reliefs Rilievo made (selected
+    as it leaves them): they are left out."""
+    active = context.active_object
+    others = sorted((obj for obj in context.selected_objects
+                     if obj is not active and obj.type == "MESH" and "rilievo_stage" not in obj),
+                    key=lambda obj: obj.name)
+    return [active] + others
+
+
+def source_request(context, objects, settings):
+    """The request for one relief of `objects`: their evaluated meshes in world space, joined."""
+    parts, corners = [], []
+    for obj in objects:
+        reason = mesh_refusal(obj)  # poll's, for a caller that skipped it
+        if reason:
+            raise ValueError(reason)
+        vertices, triangles, obj_corners = bridge.evaluated_triangles(context, obj)
+        if len(triangles) == 0:
+            raise ValueError(f"'{obj.name}' has no faces")
+        parts.append((vertices, triangles))
+        corners.append(obj_corners)
+    view, up, eye = view_up_and_eye(context, settings, objects)
     params = core.engine_params(settings, props.TABLE)
-    params.update(view=view, up=up)
-    request = Request(obj, vertices, triangles, params)
+    params.update(view=view, up=up, eye=eye)
+    vertices, triangles, counts = core.join_meshes(parts)
+    request = Request(objects, vertices, triangles, params, counts)
     request.corners = corners
     request.live = settings.live
     return request
@@ -390,14 +431,24 @@ class EngineOperator:
             workspace.status_text_set(None)
         redraw_panels(context)
 
-    def remember(self, context, obj, request, result):
-        """The run on its relief: the kept solver under Live, the source, the parameters, the report."""
+    def remember(self, context, reliefs, request, result):
+        """The run on its reliefs (one per source, in turn): the kept solver under Live, the sources,
+        the parameters, the report. Reliefs made together share a set token and their sources'
+        names, which is how a re-solve finds them all."""
+        token = uuid.uuid4().hex
         if request.solver is not None:
-            obj["rilievo_solver"] = uuid.uuid4().hex
-            live.LIVE_SOLVERS[obj["rilievo_solver"]] = live.KeptSolver(request.solver, request.params)
-        obj["rilievo_source"] = request.source_name
-        obj["rilievo_params"] = core.stored(request.params)
-        figures = live.store_report(context, obj, result["report"])
-        self.report({"INFO"}, f"Rilievo: {figures['attaching']} attaching, {figures['back']} back, "
+            live.LIVE_SOLVERS[token] = live.KeptSolver(request.solver, request.params)
+        for obj, source_name in zip(reliefs, request.source_names):
+            if request.solver is not None:
+                obj["rilievo_solver"] = token
+            elif "rilievo_solver" in obj:
+                del obj["rilievo_solver"]
+            obj["rilievo_set"] = token
+            obj["rilievo_source"] = source_name
+            obj["rilievo_sources"] = core.stored(request.source_names)
+            obj["rilievo_params"] = core.stored(request.params)
+            figures = live.store_report(context, obj, result["report"])
+        pieces = f" of {len(reliefs)} objects" if len(reliefs) > 1 else ""
+        self.report({"INFO"}, f"Rilievo: relief{pieces}: {figures['attaching']} attaching, {figures['back']} back, "
                               f"{figures['connection']} connection handles; mNA {core.figure(figures['mna'], '°')}, "
                               f"{figures['seconds']:.2f} s")

@@ -72,13 +72,18 @@ def live_resolve(context):
     kept = LIVE_SOLVERS.get(relief.get("rilievo_solver")) if relief is not None else None
     if kept is None:
         return
+    reliefs = bridge.relief_set(relief)
+    counts = [len(obj.data.vertices) for obj in reliefs]
     settings = context.scene.rilievo
     beta = None if settings.beta_auto else settings.beta
     result = kept.solver.resolve_alpha(settings.alpha, beta, measure=False)
     kept.params.update(alpha=settings.alpha, beta=beta)
     kept.memory_bytes = kept.solver.memory_bytes
-    bridge.set_positions(relief, result["vertices"])
-    store_report(context, relief, result["report"])
+    if sum(counts) != len(result["vertices"]):
+        return  # a relief of the set was deleted: Re-solve says so
+    for obj, rows in zip(reliefs, core.split_rows(result["vertices"], counts)):
+        bridge.set_positions(obj, rows)
+        store_report(context, obj, result["report"])
     PENDING_QUALITY.update(token=relief["rilievo_solver"], changed=time.monotonic())
     if not bpy.app.timers.is_registered(measure_live_quality):
         bpy.app.timers.register(measure_live_quality, first_interval=QUALITY_DELAY)
@@ -97,7 +102,9 @@ def measure_live_quality():
     relief = next((obj for obj in bpy.data.objects if obj.get("rilievo_solver") == token), None)
     if kept is None or relief is None:
         return None
-    store_report(bpy.context, relief, kept.solver.measure_quality()["report"])
+    report = kept.solver.measure_quality()["report"]
+    for obj in bridge.relief_set(relief):
+        store_report(bpy.context, obj, report)
     for window in bpy.context.window_manager.windows:
         for area in window.screen.areas:
             if area.type == "VIEW_3D":

@@ -11,31 +11,46 @@ import bpy
 from . import bridge, core, live, props
 from .engine import engine
 from .engine_runs import (ENGINE_ERRORS, PRINT_SETTINGS, RELIEF_SETTINGS, EngineOperator, PrintRequest, Request,
-                          SettingsView, mesh_refusal, operator_settings, refuse_in_poll, source_request)
+                          SettingsView, mesh_refusal, operator_settings, refuse_in_poll, scene_sources,
+                          source_request)
 
 
-def add_to_scene(context, obj):
-    """A new object into the Rilievo collection, selected and active alone."""
-    bridge.relief_collection(context.scene).objects.link(obj)
+def add_to_scene(context, objects):
+    """New objects into the Rilievo collection, selected alone, the first one active."""
+    collection = bridge.relief_collection(context.scene)
+    for obj in objects:
+        collection.objects.link(obj)
     for selected in context.selected_objects:
         selected.select_set(False)
-    obj.select_set(True)
-    context.view_layer.objects.active = obj
+    for obj in objects:
+        obj.select_set(True)
+    context.view_layer.objects.active = objects[0]
 
 
-def relief_object(context, request, positions, result, stage):
-    """The relief: a copy of the source's evaluated mesh, its polygons, shading, UV maps,
-    attributes and materials as they are, with the engine's positions for its vertices."""
-    source = bpy.data.objects[request.source_name]
-    name = f"{request.source_name}_relief"
-    mesh = bridge.evaluated_copy(context, source, name, request.corners)
-    bridge.set_relief_positions(mesh, positions)
-    obj = bpy.data.objects.new(name, mesh)
-    bridge.keep_object_look(source, obj)
-    add_to_scene(context, obj)
-    bridge.write_groups(obj, result["handles"])
-    obj["rilievo_stage"] = stage
-    return obj
+def relief_objects(context, request, positions, result, stage):
+    """The reliefs, one per source: each a copy of its source's evaluated mesh, its polygons,
+    shading, UV maps, attributes and materials as they are, with the engine's positions for its
+    vertices and its own share of the handles. Every mesh is copied (and checked against what the
+    engine was given) before any object enters the scene."""
+    meshes = []
+    try:
+        for name, corners in zip(request.source_names, request.corners):
+            meshes.append(bridge.evaluated_copy(context, bpy.data.objects[name], f"{name}_relief", corners))
+    except ValueError:
+        for mesh in meshes:
+            bpy.data.meshes.remove(mesh)
+        raise
+    reliefs = []
+    for name, mesh, rows, handles in zip(request.source_names, meshes, core.split_rows(positions, request.counts),
+                                         core.split_handles(result["handles"], request.counts)):
+        bridge.set_relief_positions(mesh, rows)
+        obj = bpy.data.objects.new(mesh.name, mesh)
+        bridge.keep_object_look(bpy.data.objects[name], obj)
+        bridge.write_groups(obj, handles)
+        obj["rilievo_stage"] = stage
+        reliefs.append(obj)
+    add_to_scene(context, reliefs)
+    return reliefs
 
 
 class NewReliefOperator(EngineOperator):
@@ -46,18 +61,18 @@ class NewReliefOperator(EngineOperator):
 
     def prepare(self, context):
         settings = SettingsView(context.scene.rilievo, self)
-        request = source_request(context, context.active_object, settings)
+        request = source_request(context, scene_sources(context), settings)
         settings.record()
         return request
 
     def apply(self, context, request, result):
-        obj = relief_object(context, request, result[self.positions], result, self.stage)
-        self.remember(context, obj, request, result)
+        reliefs = relief_objects(context, request, result[self.positions], result, self.stage)
+        self.remember(context, reliefs, request, result)
 
 
 @operator_settings(RELIEF_SETTINGS)
 class RILIEVO_OT_make_relief(NewReliefOperator, bpy.types.Operator):
-    """Turn the active mesh into a high relief seen from the chosen view, as a new object"""
+    """Turn the active mesh, and the other meshes selected with it, into one high relief seen from the chosen view (in perspective from a perspective camera), as a new object per mesh"""
 
     bl_idname = "rilievo.make_relief"
     bl_label = "Make Relief"
@@ -66,7 +81,7 @@ class RILIEVO_OT_make_relief(NewReliefOperator, bpy.types.Operator):
 
 @operator_settings(RELIEF_SETTINGS)
 class RILIEVO_OT_find_handles(NewReliefOperator, bpy.types.Operator):
-    """Find the handles and show them as vertex groups on the model at its initial location, before any deformation, for editing"""
+    """Find the handles and show them as vertex groups on the model (the selected meshes) at its initial location, before any deformation, for editing"""
 
     bl_idname = "rilievo.find_handles"
     bl_label = "Find Handles"
@@ -81,14 +96,18 @@ def relief_refusal(obj):
         return mesh_refusal(obj)
     if "rilievo_params" not in obj or obj.type != "MESH":
         return f"'{obj.name}' is not a relief made by Rilievo: make one, or select one"
-    if obj.get("rilievo_source") not in bpy.data.objects:
-        return f"the relief's source object '{obj.get('rilievo_source')}' is gone"
+    sources = json.loads(obj["rilievo_sources"]) if "rilievo_sources" in obj else [obj.get("rilievo_source")]
+    for name in sources:
+        if name not in bpy.data.objects:
+            return f"the relief's source object '{name}' is gone"
+    if len(bridge.relief_set(obj)) != len(sources):
+        return f"a relief made with '{obj.name}' is gone: make the relief again"
     return None
 
 
 @operator_settings(RELIEF_SETTINGS)
 class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
-    """Solve the relief again from its source with the vertex groups exactly as they are now"""
+    """Solve the relief again from its sources with the vertex groups exactly as they are now, with every relief made together with it"""
 
     bl_idname = "rilievo.resolve"
     bl_label = "Re-solve from Edited Handles"
@@ -103,26 +122,32 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         reason = relief_refusal(relief)  # poll's, for a caller that skipped it
         if reason:
             raise ValueError(reason)
-        if relief.mode == "EDIT":
-            relief.update_from_editmode()
-        source = bpy.data.objects[relief["rilievo_source"]]
-        vertices, triangles, _ = bridge.evaluated_triangles(context, source)
-        if len(vertices) != len(relief.data.vertices):
-            raise ValueError(f"'{source.name}' now has {len(vertices)} vertices and the relief "
-                             f"{len(relief.data.vertices)}: make the relief again")
+        reliefs = bridge.relief_set(relief)
+        for obj in reliefs:  # several may be in Edit Mode together
+            if obj.mode == "EDIT":
+                obj.update_from_editmode()
+        sources = [bpy.data.objects[obj["rilievo_source"]] for obj in reliefs]
+        parts = []
+        for source, obj in zip(sources, reliefs):
+            vertices, triangles, _ = bridge.evaluated_triangles(context, source)
+            if len(vertices) != len(obj.data.vertices):
+                raise ValueError(f"'{source.name}' now has {len(vertices)} vertices and the relief "
+                                 f"{len(obj.data.vertices)}: make the relief again")
+            parts.append((vertices, triangles))
+        vertices, triangles, counts = core.join_meshes(parts)
         stored = json.loads(relief["rilievo_params"])
         settings = SettingsView(context.scene.rilievo, self)
         params = core.engine_params(settings, props.TABLE)
-        params.update(view=stored["view"], up=stored["up"])
+        params.update(view=stored["view"], up=stored["up"], eye=stored.get("eye"))
         settings.record()
-        request = Request(source, vertices, triangles, params)
-        request.handles = bridge.read_groups(relief)
+        request = Request(sources, vertices, triangles, params, counts)
+        request.handles = core.join_handles([bridge.read_groups(obj) for obj in reliefs], counts)
         made = json.loads(relief["rilievo_report"]).get("solve") if "rilievo_report" in relief else None
         if made is not None and stored.get("alpha") == params.get("alpha"):
             # Where the relief was made, as its kept solver would start: an edit moves the height
             # little, and the search has nothing or a step to do.
             request.handles["depth_fit_start"] = made["compression"]
-        request.relief_name = relief.name
+        request.relief_names = [obj.name for obj in reliefs]
         kept = live.LIVE_SOLVERS.pop(relief.get("rilievo_solver"), None)
         if kept is not None and core.stored(kept.params) == core.stored(params):
             request.solver = kept.solver
@@ -131,14 +156,16 @@ class RILIEVO_OT_resolve(EngineOperator, bpy.types.Operator):
         return request
 
     def apply(self, context, request, result):
-        relief = bpy.data.objects[request.relief_name]
-        editing = relief.mode == "EDIT"
+        reliefs = [bpy.data.objects[name] for name in request.relief_names]
+        editing = context.active_object is not None and context.active_object.mode == "EDIT"
         if editing:
             bpy.ops.object.mode_set(mode="OBJECT")
-        bridge.set_positions(relief, result["vertices"])
-        bridge.write_groups(relief, result["handles"])
-        relief["rilievo_stage"] = "relief"
-        self.remember(context, relief, request, result)
+        for relief, rows, handles in zip(reliefs, core.split_rows(result["vertices"], request.counts),
+                                         core.split_handles(result["handles"], request.counts)):
+            bridge.set_positions(relief, rows)
+            bridge.write_groups(relief, handles)
+            relief["rilievo_stage"] = "relief"
+        self.remember(context, reliefs, request, result)
         if editing:
             bpy.ops.object.mode_set(mode="EDIT")
 
@@ -171,15 +198,16 @@ def export_path(settings, name, extensions):
 
 def print_request(context, settings):
     """Make Printable's request from `settings`: the relief's, the print's in millimetres, the paths."""
-    request = source_request(context, context.active_object, settings)
+    request = source_request(context, scene_sources(context), settings)
     scale = core.mm_per_unit(context.scene.unit_settings.scale_length)
     print_params = core.engine_params(settings, props.TABLE, scope="print", mm_per_unit=scale)
     if not print_params["base_mm"] > 0.0:
         raise ValueError("a printable solid needs a base plate: set Base above 0")
     export = export_path(settings, "export_path", (".3mf", ".stl"))
     height_map = export_path(settings, "height_map_path", (".png",))
-    return PrintRequest(context.active_object, request.vertices, request.triangles, request.params, print_params,
-                        scale, export, height_map)
+    sources = [bpy.data.objects[name] for name in request.source_names]
+    return PrintRequest(sources, request.vertices, request.triangles, request.params, print_params, scale, export,
+                        height_map)
 
 
 @operator_settings(RELIEF_SETTINGS + PRINT_SETTINGS)
@@ -208,7 +236,7 @@ class RILIEVO_OT_make_printable(EngineOperator, bpy.types.Operator):
         solid = result["solid_vertices"] / request.mm_per_unit  # millimetres to scene units
         obj = bpy.data.objects.new(name, bridge.new_mesh(name, solid, result["solid_faces"]))
         obj.location = context.scene.cursor.location
-        add_to_scene(context, obj)
+        add_to_scene(context, [obj])
         obj["rilievo_height_map"] = image  # the image's user: it lives as long as the solid
         printed = result["report"]["print"]
         obj["rilievo_source"] = request.source_name
@@ -236,7 +264,7 @@ class RILIEVO_OT_estimate(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.rilievo
         try:
-            request = source_request(context, context.active_object, settings)
+            request = source_request(context, scene_sources(context), settings)
             dry_run = engine.estimate(request.vertices, request.triangles, **request.params)
             if settings.base_mm > 0.0:
                 dry_run["printable"] = print_request(context, settings).estimate()

@@ -54,6 +54,9 @@ class VIEW3D_PT_rilievo(RilievoPanel, bpy.types.Panel):
             box.label(text=obj.name, icon="OUTLINER_OB_MESH" if obj.type == "MESH" else "ERROR")
             if "rilievo_params" in obj:
                 box.label(text=f"Relief of {obj['rilievo_source']}", icon="MOD_DISPLACE")
+                together = len(json.loads(obj["rilievo_sources"])) if "rilievo_sources" in obj else 1
+                if together > 1:
+                    box.label(text=f"1 of {together} made together", icon="LINKED")
         job = jobs.running()
         if job is not None:
             draw_progress(layout.box(), job)

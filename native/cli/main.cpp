@@ -39,6 +39,38 @@ auto named(const std::string& activity, double needed_bytes, Work&& work) -> dec
   }
 }
 
+// What a run reads and writes: INPUT OUTPUT, or with an output folder every path an input and
+// its relief there under its own name.
+struct Files {
+  std::vector<std::string> inputs, outputs;
+};
+
+Files files_from(const std::vector<std::string>& paths, const std::string& output_dir) {
+  Files files;
+  if (output_dir.empty()) {
+    if (paths.size() != 2)
+      throw rilievo::InputError("give INPUT OUTPUT, or several inputs and the folder to write their reliefs to "
+                                "(INPUT... --output-dir DIR)");
+    return {{paths[0]}, {paths[1]}};
+  }
+  if (!std::filesystem::is_directory(output_dir))
+    throw rilievo::InputError("the output folder '" + output_dir + "' does not exist");
+  std::vector<std::string> names;
+  for (const std::string& input : paths) {
+    const std::string name = std::filesystem::path(input).filename().string();
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw rilievo::InputError("two inputs are named '" + name + "': their reliefs would be one file in '" +
+                                output_dir + "'");
+    names.push_back(name);
+    files.inputs.push_back(input);
+    files.outputs.push_back((std::filesystem::path(output_dir) / name).string());
+  }
+  for (const std::string& output : files.outputs)
+    if (std::find(files.inputs.begin(), files.inputs.end(), output) != files.inputs.end())
+      throw rilievo::InputError("'" + output + "' would be written over its own input: choose another folder");
+  return files;
+}
+
 int fail(int code, const std::string& message) {
   std::cerr << "rilievo: error: " << message << "\n";
   return code;
@@ -125,11 +157,17 @@ class ParameterOptions {
 
 int main(int argc, char** argv) {
   CLI::App app{"Rilievo: turn a 3D model into a high relief (Laplacian-based deformation)."};
-  std::string input, output, handles_path, report_path, preview_prefix, solid_path, height_map_path;
+  std::vector<std::string> paths;
+  std::string output_dir, handles_path, report_path, preview_prefix, solid_path, height_map_path;
   bool quiet = false, dry_run = false;
 
-  app.add_option("INPUT", input, "input mesh (.obj, .ply, .off, .stl)")->required();
-  app.add_option("OUTPUT", output, "output mesh (.obj, .ply, .off, .stl)")->required();
+  app.add_option("INPUT OUTPUT", paths,
+                 "the input mesh and the output mesh (.obj, .ply, .off, .stl); with --output-dir, every path is an "
+                 "input, and the meshes are made into one relief (a scene's objects)")
+      ->required();
+  app.add_option("-o,--output-dir", output_dir,
+                 "write each input's relief here, under the input's own file name; the inputs make one relief "
+                 "together (parts joined where they touch, attached to one plane)");
   const ParameterOptions parameter_options(app);
   app.add_option("--handles", handles_path, "JSON with handle sets (a report or its 'handles') to use as given");
   app.add_option("--report", report_path, "write the JSON report here");
@@ -157,8 +195,10 @@ int main(int argc, char** argv) {
     bool printing = parameter_options.apply(run);
     rilievo::ReliefParams& params = run.relief;
     rilievo::PrintParams& print = run.print;
-    if (!rilievo::is_supported_mesh_path(output))
-      throw rilievo::InputError("'" + output + "' is not a mesh file Rilievo writes (.obj, .ply, .off, .stl)");
+    const Files files = files_from(paths, output_dir);
+    for (const std::string& output : files.outputs)
+      if (!rilievo::is_supported_mesh_path(output))
+        throw rilievo::InputError("'" + output + "' is not a mesh file Rilievo writes (.obj, .ply, .off, .stl)");
     rilievo::validate_params(params);
     rilievo::validate_print_params(print);
     printing = printing || !solid_path.empty() || !height_map_path.empty();
@@ -172,7 +212,11 @@ int main(int argc, char** argv) {
       throw rilievo::InputError("the height map is a PNG: '" + height_map_path + "' does not end in .png");
 
     // A file whose header already says it is too large is refused before it is read.
-    const long long hinted = rilievo::vertex_count_hint(input);
+    long long hinted = 0;
+    for (const std::string& input : files.inputs) {
+      const long long hint = rilievo::vertex_count_hint(input);
+      hinted = hint < 0 || hinted < 0 ? -1 : hinted + hint;
+    }
     const rilievo::RunEstimate before_reading = rilievo::estimate_run(std::max(0LL, hinted));
     const double limit = params.solve.memory_limit_bytes > 0.0 ? params.solve.memory_limit_bytes
                                                                : rilievo::available_memory_bytes();
@@ -183,7 +227,14 @@ int main(int argc, char** argv) {
     if (hinted >= 0) rilievo::check_memory(before_reading, params.solve.memory_limit_bytes);
 
     const auto started = std::chrono::steady_clock::now();  // the closing line's total: the whole run
-    const rilievo::Mesh mesh = named("reading '" + input + "'", hinted >= 0 ? before_reading.peak_bytes : 0.0, [&] { return rilievo::read_mesh(input); });
+    std::vector<rilievo::Mesh> meshes;
+    std::vector<Eigen::Index> counts;
+    for (const std::string& input : files.inputs) {
+      meshes.push_back(named("reading '" + input + "'", hinted >= 0 ? before_reading.peak_bytes : 0.0,
+                             [&] { return rilievo::read_mesh(input); }));
+      counts.push_back(meshes.back().vertices.rows());
+    }
+    const rilievo::Mesh mesh = meshes.size() == 1 ? meshes.front() : rilievo::join_meshes(meshes);
     if (dry_run) {
       const rilievo::InputSummary summary = rilievo::inspect_input(mesh, params);
       const rilievo::RunEstimate estimate =
@@ -233,8 +284,12 @@ int main(int argc, char** argv) {
     // Every file or none: a result without its report, solid or map is half a result.
     std::vector<std::string> written;
     try {
-      rilievo::write_mesh_atomic(output, printable ? printable->relief : with_vertices(mesh, relief.vertices));
-      written.push_back(output);
+      const std::vector<rilievo::Vertices> made =
+          rilievo::split_vertices(printable ? printable->relief.vertices : relief.vertices, counts);
+      for (size_t k = 0; k < meshes.size(); ++k) {
+        rilievo::write_mesh_atomic(files.outputs[k], with_vertices(meshes[k], made[k]));
+        written.push_back(files.outputs[k]);
+      }
       if (!solid_path.empty()) {
         rilievo::write_solid_atomic(solid_path, printable->solid);
         written.push_back(solid_path);

@@ -58,6 +58,35 @@ report as a dict). Raises ValueError for bad input, MemoryError when memory runs
 RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
 
   module.def(
+      "make_relief",
+      [](const py::list& meshes, py::object handles, py::kwargs options) {
+        std::vector<Mesh> parts;
+        std::vector<Eigen::Index> counts;
+        for (const py::handle& item : meshes) {
+          const auto pair = item.cast<std::pair<VertexArray, FaceArray>>();
+          parts.push_back(mesh_from(pair.first, pair.second));
+          counts.push_back(parts.back().vertices.rows());
+        }
+        if (parts.empty()) throw InputError("make_relief needs at least one (vertices, faces) pair");
+        const Mesh mesh = join_meshes(parts);
+        const StageObserver observer(options);
+        const ReliefParams params = run_parameters_from(options, false).relief;
+        const std::optional<HandleSets> given = handles_from(handles);
+        Relief relief;
+        run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
+        py::dict result = to_python(relief);
+        py::list each;
+        for (const Vertices& vertices : split_vertices(relief.vertices, counts)) each.append(rows_of(vertices));
+        result["meshes"] = each;
+        return result;
+      },
+      py::arg("meshes"), py::arg("handles") = py::none(),
+      R"(Make one relief of several triangle meshes (a scene's objects): as make_relief(vertices,
+faces) of the meshes joined, their vertices in turn, so handles name the joined vertices. meshes:
+a list of (vertices, faces) pairs. Returns what make_relief returns, for the meshes joined, and
+meshes: each mesh's relief vertices in turn.)");
+
+  module.def(
       "estimate",
       [](VertexArray vertices, FaceArray faces, bool inspect, py::kwargs options) {
         const Mesh mesh = mesh_from(vertices, faces);

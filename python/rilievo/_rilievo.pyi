@@ -1,5 +1,5 @@
 """Type stubs of the compiled engine module (native/python/*.cpp): keep them in step with it."""
-from typing import Any, Callable, Literal, Mapping, Optional, Protocol, Sequence, Tuple, TypedDict
+from typing import Any, Callable, Literal, Mapping, Optional, Protocol, Sequence, Tuple, TypedDict, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,6 +46,7 @@ class Printable(Relief):
     height_map: NDArray[np.uint16]       # rows from the top
 
 
+@overload
 def make_relief(
     vertices: ArrayLike,
     faces: ArrayLike,
@@ -53,6 +54,7 @@ def make_relief(
     *,
     view: Vector3 = ...,
     up: Optional[Vector3] = ...,
+    eye: Optional[Vector3] = ...,
     alpha: float = ...,
     alpha_sets_depth: bool = ...,
     beta: Optional[float] = ...,
@@ -85,6 +87,19 @@ def make_relief(
     Raises ValueError for bad input, MemoryError naming the stage when memory runs out,
     RuntimeError naming the stage that failed, Cancelled when `cancel` was set.
     """
+
+
+class SceneRelief(Relief):
+    meshes: list[NDArray[np.float64]]  # each mesh's relief vertices, in turn
+
+
+@overload
+def make_relief(
+    meshes: Sequence[Tuple[ArrayLike, ArrayLike]],
+    handles: Optional[HandleInput] = None,
+    **parameters: Any,  # the keywords of the overload above
+) -> SceneRelief:
+    """One relief of several meshes (a scene's objects), as of the meshes joined in turn."""
 
 
 def make_printable(

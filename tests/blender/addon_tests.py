@@ -17,6 +17,7 @@ import traceback
 
 import bpy
 import numpy as np
+from mathutils import Vector
 
 RESULTS = []
 ADDON = "rilievo"  # the add-on's module: an extension's is bl_ext.<repository>.rilievo
@@ -271,6 +272,159 @@ def _(args):
     parameters = functions["progress"].parameters
     assert {"factor", "type", "text"} <= set(parameters.keys())
     assert "BAR" in {item.identifier for item in parameters["type"].enum_items}
+
+
+SCENE_OBJECTS = ("Sphere", "Suzanne", "Torus", "Cone")
+
+
+def scene_relief(args, camera_type="PERSP"):
+    """scene.blend's four objects selected (the Sphere active) and made into one relief."""
+    open_sample(args, "scene.blend", "Sphere")
+    bpy.data.objects["Camera"].data.type = camera_type
+    if camera_type == "ORTHO":
+        bpy.data.objects["Camera"].data.ortho_scale = 12.0
+    for name in SCENE_OBJECTS:
+        bpy.data.objects[name].select_set(True)
+    bpy.data.objects["Camera"].select_set(True)  # left out: not a mesh
+    assert bpy.ops.rilievo.make_relief() == {"FINISHED"}
+    return [bpy.data.objects[f"{name}_relief"] for name in SCENE_OBJECTS]
+
+
+def seen_from(eye, objects, hide=()):
+    """Per object, which of its vertices a ray from `eye` reaches first (Blender's scene.ray_cast
+    on the evaluated scene, the `hide` objects out of it)."""
+    for obj in hide:
+        obj.hide_viewport = True
+    try:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        seen = []
+        for obj in objects:
+            points = evaluated_world(obj)
+            flags = np.zeros(len(points), dtype=bool)
+            for v, point in enumerate(points):
+                offset = point - eye
+                distance = np.linalg.norm(offset)
+                hit, location, _, _, hit_object, _ = bpy.context.scene.ray_cast(
+                    depsgraph, Vector(eye), Vector(offset / distance), distance=distance * 1.001)
+                flags[v] = hit and hit_object.name == obj.name and np.linalg.norm(np.array(location) - point) < 1e-4 * distance
+            seen.append(flags)
+        return seen
+    finally:
+        for obj in hide:
+            obj.hide_viewport = False
+
+
+def evaluated_world(obj):
+    return world_vertices(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+
+
+def camera_axis():
+    camera = bpy.data.objects["Camera"]
+    return np.array(camera.matrix_world.translation), np.array(camera.matrix_world.to_3x3()) @ (0.0, 0.0, -1.0)
+
+
+@check("a scene of four objects seen by a perspective camera: one relief, an object per source, each vertex on its ray from the eye")
+def _(args):
+    reliefs = scene_relief(args)
+    eye, axis = camera_axis()
+    collection = bpy.data.collections["Rilievo"]
+    tokens = {relief["rilievo_set"] for relief in reliefs}
+    assert len(tokens) == 1 and all(relief.name in collection.objects for relief in reliefs)
+    assert "Camera_relief" not in bpy.data.objects
+    report = json.loads(reliefs[0]["rilievo_report"])
+    assert report["input"]["vertices"] == sum(len(r.data.vertices) for r in reliefs)
+    assert json.loads(reliefs[0]["rilievo_params"])["eye"] is not None
+    heights, sizes = [], []
+    for name, relief in zip(SCENE_OBJECTS, reliefs):
+        source = bpy.data.objects[name]
+        assert relief["rilievo_source"] == name
+        evaluated = source.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        assert len(relief.data.polygons) == len(evaluated.polygons), f"{name}: the polygons differ"
+        assert [uv.name for uv in relief.data.uv_layers] == [uv.name for uv in evaluated.uv_layers] != []
+        assert [m.name for m in relief.data.materials] == [name]
+        model, made = evaluated_world(source) - eye, world_vertices(relief) - eye
+        unit = lambda rows: rows / np.linalg.norm(rows, axis=1)[:, None]
+        off_ray = np.linalg.norm(np.cross(unit(model), unit(made)), axis=1).max()
+        assert off_ray < 1e-5, f"{name}: a vertex is {off_ray:.2e} (sine) off its ray from the eye"
+        heights.append(made @ axis)
+        sizes.append(model @ axis)
+    depth_of_model = np.concatenate(sizes).max() - np.concatenate(sizes).min()
+    for relief in reliefs:
+        attaching = group_members(relief, "rilievo_attach")
+        assert len(attaching) >= 4, f"{relief.name}: {len(attaching)} attaching points"
+    # The plane: one depth along the axis for every attaching point of every object.
+    plane = np.concatenate([(world_vertices(r)[group_members(r, "rilievo_attach")] - eye) @ axis for r in reliefs])
+    assert plane.max() - plane.min() < 1e-5 * depth_of_model, "the attaching points are not on one plane"
+    # What the eye sees of the scene (Blender's ray casts, the reliefs hidden) stays in front of the plane.
+    seen = seen_from(eye, [bpy.data.objects[name] for name in SCENE_OBJECTS], hide=reliefs)
+    behind = max((heights[k][seen[k]] - plane.mean()).max() for k in range(len(reliefs)))
+    # Within a ten-thousandth of the depth (the solve's guards hold seen vertices at the plane, not past it).
+    assert behind <= 1e-4 * depth_of_model, f"a vertex the eye sees lies {behind:.2e} behind the plane"
+    assert report["quality"]["front_cut"] == 0.0
+    assert sum(int(s.sum()) for s in seen) > 500, "the ray casts saw almost nothing"
+    # α sets the depth: α times the model's depth in front of the plane (which stays where the
+    # model's reference point was: the relief rises from there toward the eye).
+    in_front = plane.mean() - np.concatenate(sizes).min()
+    asked = json.loads(reliefs[0]["rilievo_params"])["alpha"] * in_front
+    made_depth = plane.mean() - np.concatenate(heights).min()
+    print(f"scene: the relief is {made_depth:.5f} deep, {asked:.5f} asked (compression {report['solve']['compression']:.3f}); "
+          f"{behind:.2e} the most a seen vertex lies behind the plane")
+    assert abs(made_depth / asked - 1.0) < 1e-3, f"the relief is {made_depth:.5f} deep, {asked:.5f} was asked"
+
+
+@check("the same scene seen by an orthographic camera: every vertex moves along the view, as before")
+def _(args):
+    reliefs = scene_relief(args, camera_type="ORTHO")
+    _, axis = camera_axis()
+    assert json.loads(reliefs[0]["rilievo_params"])["eye"] is None
+    for name, relief in zip(SCENE_OBJECTS, reliefs):
+        moved = world_vertices(relief) - evaluated_world(bpy.data.objects[name])
+        across = moved - np.outer(moved @ axis, axis)
+        assert np.abs(across).max() < 1e-4, f"{name}: a vertex moved {np.abs(across).max():.2e} across the view"
+
+
+@check("a handle edited on one relief of a scene, and Re-solve: that one's neighbourhood moves, the others stay attached")
+def _(args):
+    reliefs = scene_relief(args)
+    before = [world_vertices(r) for r in reliefs]
+    suzanne = reliefs[1]
+    attaching = group_members(suzanne, "rilievo_attach")
+    taken = set(attaching) | set(group_members(suzanne, "rilievo_back")) | set(group_members(suzanne, "rilievo_connect"))
+    eye, axis = camera_axis()
+    # The vertex facing away from the eye that stands highest above the plane and is no handle yet:
+    # made an attaching point, it goes to the plane and pulls its neighbourhood with it.
+    normals = np.empty(len(suzanne.data.vertices) * 3)
+    suzanne.data.vertices.foreach_get("normal", normals)
+    facing_away = (normals.reshape(-1, 3) * (before[1] - eye)).sum(axis=1) > 0.0
+    depths = (before[1] - eye) @ axis
+    added = min((v for v in range(len(depths)) if v not in taken and facing_away[v]), key=lambda v: depths[v])
+    suzanne.vertex_groups["rilievo_attach"].add([added], 1.0, "REPLACE")
+    bpy.context.view_layer.objects.active = suzanne
+    assert bpy.ops.rilievo.resolve() == {"FINISHED"}
+    after = [world_vertices(r) for r in reliefs]
+    assert added in group_members(suzanne, "rilievo_attach")
+    size = np.ptp(np.concatenate(before) @ axis)
+    moved = np.linalg.norm(after[1] - before[1], axis=1)
+    assert moved[added] > 1e-3 * size, f"the edited vertex moved {moved[added]:.2e}"
+    plane = np.concatenate([(after[k][group_members(r, "rilievo_attach")] - eye) @ axis for k, r in enumerate(reliefs)])
+    assert np.ptp(plane) < 1e-5 * size, "after the re-solve the attaching points are off the plane"
+    for k in (0, 2, 3):
+        assert len(group_members(reliefs[k], "rilievo_attach")) >= 4
+    assert len({r["rilievo_set"] for r in reliefs}) == 1
+
+
+@check("one undo takes back a scene's whole relief: every relief object and the Rilievo collection's links")
+def _(args):
+    open_sample(args, "scene.blend", "Sphere")
+    bpy.ops.ed.undo_push(message="before the relief")
+    for name in SCENE_OBJECTS:
+        bpy.data.objects[name].select_set(True)
+    assert bpy.ops.rilievo.make_relief("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert all(f"{name}_relief" in bpy.data.objects for name in SCENE_OBJECTS)
+    bpy.ops.ed.undo()
+    left = [name for name in SCENE_OBJECTS if f"{name}_relief" in bpy.context.scene.objects]
+    assert not left, f"after one undo these reliefs are still in the scene: {left}"
+    assert all(name in bpy.context.scene.objects for name in SCENE_OBJECTS)
 
 
 def solid_size_mm(obj):

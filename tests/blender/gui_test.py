@@ -6,86 +6,24 @@ stage's steps (_plate before .png), until Esc ends it.
 
 xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup --enable-event-simulate SAMPLE --python gui_test.py -- --zip ZIP --screenshot PNG
 """
-import argparse
-import functools
 import os
 import sys
 import time
-import traceback
 
 import bpy
 
-args = argparse.ArgumentParser()
-args.add_argument("--zip", required=True)
-args.add_argument("--screenshot", required=True)
-args = args.parse_args(sys.argv[sys.argv.index("--") + 1:])
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gui_steps import (ends_the_test_on_error, fail, finish, install_and_show_panel,  # noqa: E402
+                       invoke_make_relief, panel_shown, passed, state, view3d, window_test_arguments)
+
+args = window_test_arguments()
 PROGRESS_SCREENSHOT = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_progress.png"
 PLATE_SCREENSHOT = os.path.splitext(os.path.abspath(args.screenshot))[0] + "_plate.png"
-state = {"started": None, "failures": [], "passes": 0}
-
-
-def fail(message):
-    state["failures"].append(message)
-    print(f"FAIL {message}")
-
-
-def view3d():
-    window = bpy.context.window_manager.windows[0]
-    for area in window.screen.areas:
-        if area.type == "VIEW_3D":
-            region = next(r for r in area.regions if r.type == "WINDOW")
-            return window, area, region
-    raise RuntimeError("no 3D viewport in the window")
-
-
-def passed(message):
-    state["passes"] += 1
-    print(f"PASS {message}")
-
-
-def finish():
-    print(f"{state['passes']} passed, {len(state['failures'])} failed")
-    sys.stdout.flush()
-    os._exit(1 if state["failures"] else 0)
-
-
-def ends_the_test_on_error(doing):
-    """For a timer step: an exception fails the test as `doing` and ends it. Blender only prints
-    what escapes a timer, and the window would wait on with nothing left to run."""
-    def guard(step):
-        @functools.wraps(step)
-        def guarded(*arguments):
-            try:
-                return step(*arguments)
-            except Exception:
-                traceback.print_exc()
-                fail(doing)
-                finish()
-        return guarded
-    return guard
 
 
 @ends_the_test_on_error("setting up the window")
 def start():
-    bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
-    bpy.ops.preferences.addon_enable(module="rilievo")
-    window, area, region = view3d()
-    area.spaces.active.show_region_ui = True
-    sidebar = next(r for r in area.regions if r.type == "UI")
-    if hasattr(sidebar, "active_panel_category"):  # 4.x
-        sidebar.active_panel_category = "Rilievo"
-    else:  # 3.4 has no API for it: click down the tab column until the Rilievo panel draws
-        state["tab_x"] = sidebar.x + sidebar.width - 10
-        state["tab_y"] = sidebar.y + sidebar.height - 8
-        state["tab_bottom"] = sidebar.y
-    panel = bpy.types.VIEW3D_PT_rilievo
-    original_draw = panel.draw
-
-    def draw(self, context):
-        state["panel_drawn"] = True
-        original_draw(self, context)
-
-    panel.draw = draw
+    install_and_show_panel(args.zip)
     ui = sys.modules["rilievo.ui"]
     original_progress = ui.draw_progress
 
@@ -98,26 +36,12 @@ def start():
     source = bpy.data.objects["Suzanne"]
     bpy.context.view_layer.objects.active = source
     source.select_set(True)
-    with bpy.context.temp_override(window=window, area=area, region=region):
-        result = bpy.ops.rilievo.make_relief("INVOKE_DEFAULT")
-    if result != {"RUNNING_MODAL"}:
-        fail(f"the panel's Make Relief should run modal in the UI, it returned {result}")
-        finish()
-    state["started"] = time.monotonic()
+    invoke_make_relief()
     bpy.app.timers.register(open_tab, first_interval=0.3)
 
 
 def open_tab():
-    if "tab_x" in state and not state.get("panel_drawn"):
-        if state["tab_y"] < state["tab_bottom"]:
-            fail("the Rilievo tab was not found in the sidebar")
-            finish()
-        window = bpy.context.window_manager.windows[0]
-        for value in ("PRESS", "RELEASE"):
-            window.event_simulate(type="LEFTMOUSE", value=value, x=state["tab_x"], y=state["tab_y"])
-        state["tab_y"] -= 12
-        return 0.25
-    if not state.get("panel_drawn"):
+    if not panel_shown():
         return 0.25
     bpy.app.timers.register(wait_for_relief, first_interval=0.2)
     return None

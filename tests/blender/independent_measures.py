@@ -4,10 +4,12 @@ Runs the rilievo CLI on generated meshes (and on ../shared/meshes when it is the
 input file and the relief it wrote, and measures both again with Blender's own tools: vertex
 normals as Blender computes them (Mesh.vertex_normals, weighted by corner angle) and visibility
 by ray casting (mathutils.bvhtree.BVHTree) from each vertex towards the viewer. The report must
-agree within 0.5 degrees of mNA and 0.005 of front_visible_kept.
+agree within 0.5 degrees of mNA and 0.005 of front_visible_kept. With --eye-distance K each mesh
+is seen in perspective, from an eye K bounding-box diagonals from its centre along its view (a
+tenth of a diagonal aside), and the rays are cast from each vertex towards that eye.
 
     python tests/blender/independent_measures.py --cli build/rilievo --shapes build/rilievo_shapes \
-        [--meshes ../shared/meshes --views tests/data/shared_views.json] [--only NAME ...]
+        [--meshes ../shared/meshes --views tests/data/shared_views.json] [--only NAME ...] [--eye-distance K]
 
 Prints one line per mesh and closes with 'N passed, M failed'; exits non-zero on a failure.
 """
@@ -154,17 +156,23 @@ def vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
-def ray_cast_visible(vertices, faces, toward_viewer):
-    """Per vertex on a face: nothing is hit by a ray from it towards the viewer."""
+def ray_cast_visible(vertices, faces, toward_viewer, eye=None):
+    """Per vertex on a face: nothing is hit by a ray from it towards the viewer (or, given an eye,
+    by the segment from it to the eye)."""
     tree = BVHTree.FromPolygons(vertices.tolist(), [list(f) for f in faces], epsilon=0.0)
     offset = RAY_OFFSET * float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
-    direction = Vector(toward_viewer)
     on_face = np.zeros(len(vertices), dtype=bool)
     on_face[[v for f in faces for v in f]] = True
     visible = np.zeros(len(vertices), dtype=bool)
     for v in np.flatnonzero(on_face):
+        if eye is None:
+            direction, reach = Vector(toward_viewer), None
+        else:
+            to_eye = eye - vertices[v]
+            direction, reach = Vector(to_eye / np.linalg.norm(to_eye)), float(np.linalg.norm(to_eye))
         origin = Vector(vertices[v]) + offset * direction
-        visible[v] = tree.ray_cast(origin, direction)[0] is None
+        hit = tree.ray_cast(origin, direction) if reach is None else tree.ray_cast(origin, direction, reach)
+        visible[v] = hit[0] is None
     return visible, on_face
 
 
@@ -177,7 +185,7 @@ def with_area(vertices, faces):
     return [faces[k] for k in np.flatnonzero(cross > 1e-10 * longest)]
 
 
-def independent(input_path, relief_path, view):
+def independent(input_path, relief_path, view, eye=None):
     vertices, faces = read_mesh(input_path)
     relief_vertices, relief_faces = read_mesh(relief_path)
     assert relief_vertices.shape == vertices.shape, "the relief has other vertices than its input"
@@ -186,8 +194,8 @@ def independent(input_path, relief_path, view):
     # corner, as rilievo reads and writes them): Blender's normal of a quad that is not flat is not
     # its two triangles' (3.4 degrees apart on average over Suzanne's), and a ray through it hits
     # or misses depending on the diagonal.
-    visible, on_face = ray_cast_visible(vertices, relief_faces, toward_viewer)
-    relief_visible, _ = ray_cast_visible(relief_vertices, relief_faces, toward_viewer)
+    visible, on_face = ray_cast_visible(vertices, relief_faces, toward_viewer, eye)
+    relief_visible, _ = ray_cast_visible(relief_vertices, relief_faces, toward_viewer, eye)
     # A face whose corners lie on a line gets the normal +z of the file's axes in Blender, whatever
     # the geometry; the report's definition lets it add nothing, so it is left out here too.
     source_faces, shown_faces = with_area(vertices, relief_faces), with_area(relief_vertices, relief_faces)
@@ -233,6 +241,7 @@ def main():
     parser.add_argument("--views", help="tests/data/shared_views.json")
     parser.add_argument("--only", nargs="*", help="mesh names to keep")
     parser.add_argument("--alpha", type=float, nargs="*", default=[0.35])
+    parser.add_argument("--eye-distance", type=float, help="seen from an eye this many diagonals away on the view")
     parser.add_argument("--extra", nargs=argparse.REMAINDER, default=[], help="more CLI options")
     args = parser.parse_args()
 
@@ -258,9 +267,20 @@ def main():
         for name, path, view in cases:
             if args.only and not any(o in name for o in args.only):
                 continue
+            eye, seen_from = None, []
+            if args.eye_distance:
+                vertices = read_mesh(path)[0]
+                centre, diagonal = 0.5 * (vertices.min(0) + vertices.max(0)), np.linalg.norm(np.ptp(vertices, axis=0))
+                # A little off the view through the centre: an eye in a model's plane of symmetry
+                # sees the edges on that plane edge-on, where either answer of a ray cast is right.
+                direction = np.asarray(view, dtype=float) / np.linalg.norm(view)
+                aside = np.cross(direction, (0.31, 0.87, 0.38))
+                eye = centre - args.eye_distance * diagonal * direction + 0.1 * diagonal * aside / np.linalg.norm(aside)
+                seen_from = ["--eye", *map(repr, eye.tolist())]
             for alpha in args.alpha:
-                relief, report = run_cli(args.cli, path, view, workdir, ["--alpha", str(alpha), *args.extra])
-                ours = independent(path, relief, view)
+                relief, report = run_cli(args.cli, path, view, workdir, ["--alpha", str(alpha), *seen_from, *args.extra])
+                assert (report["frame"]["projection"] == "perspective") == (eye is not None)
+                ours = independent(path, relief, view, eye)
                 q = report["quality"]
                 mna_gap = q["mna_deg"] - ours["mna_deg"]
                 kept_gap = q["front_visible_kept"] - ours["front_visible_kept"]

@@ -37,7 +37,7 @@ inline void expect_relief_invariants(const Mesh& input, const Relief& relief) {
   const Eigen::RowVector3d centre =
       0.5 * (input.vertices.colwise().minCoeff() + input.vertices.colwise().maxCoeff());
   const Eigen::Vector3d view = relief.params.frame.view;
-  if (view.isApprox(Eigen::Vector3d(0, 0, -1)) && !relief.params.frame.up) {
+  if (view.isApprox(Eigen::Vector3d(0, 0, -1)) && !relief.params.frame.up && !relief.eye) {
     const double scale = bounding_diagonal(input.vertices);
     for (Eigen::Index v = 0; v < input.vertices.rows(); ++v) {
       EXPECT_NEAR(relief.vertices(v, 0), input.vertices(v, 0) - centre.x(), 1e-9 * scale);

@@ -171,7 +171,7 @@ std::vector<BadInput> cases() {
                   },
                   made({{"holes", 1}})});
   rows.push_back({"TwoCoincidentCopies", "twice.obj", [=](const fs::path& d) {
-                    write(d / "twice.obj", obj_of(shapes::merge({sphere, sphere})));
+                    write(d / "twice.obj", obj_of(join_meshes({sphere, sphere})));
                     return std::string();
                   },
                   made({{"non_manifold_edges", -1}})});

@@ -1,7 +1,9 @@
 // The rilievo command line: results, reports, progress, and bad input that leaves nothing behind.
 #include "cli_run.hpp"
+#include "relief_checks.hpp"
 
 #include <rilievo/mesh_io.hpp>
+#include <rilievo/relief.hpp>
 #include <rilievo/shapes.hpp>
 
 #include <gtest/gtest.h>
@@ -103,6 +105,51 @@ TEST_F(Cli, HandlesFromAReportComeBackAsGiven) {
   for (const int v : attaching) EXPECT_NEAR(output.vertices(v, 2), 0.0, 1e-9);
 }
 
+TEST_F(Cli, SeveralInputsMakeOneReliefWrittenIntoAFolder) {
+  write_mesh_atomic(path("blob.ply"), shapes::blob_with_vertices(800));
+  fs::create_directories(path("out"));
+  const CliRun result = run(path("skeleton.obj") + " " + path("blob.ply") + " -o " + path("out") +
+                            " --quiet --eye 0.2 0.1 6 --report " + path("out/report.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  const Mesh skeleton = read_mesh(path("skeleton.obj")), blob = read_mesh(path("blob.ply"));
+  const Mesh made_skeleton = read_mesh(path("out/skeleton.obj")), made_blob = read_mesh(path("out/blob.ply"));
+  EXPECT_EQ(made_skeleton.faces, skeleton.faces);
+  EXPECT_EQ(made_blob.faces, blob.faces);
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(path("out/report.json")));
+  EXPECT_EQ(report["input"]["vertices"], skeleton.vertices.rows() + blob.vertices.rows());
+  EXPECT_EQ(report["frame"]["projection"], "perspective");
+  // One relief: Python's of the two meshes joined, the same vertices in turn.
+  ReliefParams params;
+  params.frame.eye = Eigen::Vector3d(0.2, 0.1, 6.0);
+  const Relief joined = make_relief(join_meshes({skeleton, blob}), params);
+  const Vertices written = join_meshes({made_skeleton, made_blob}).vertices;
+  EXPECT_LT((written - joined.vertices).cwiseAbs().maxCoeff(), 1e-5 * testing::bounding_diagonal(joined.vertices));
+  // Its attaching points, of both meshes, are on one plane.
+  const std::vector<int> attaching = report["handles"]["attaching"].get<std::vector<int>>();
+  ASSERT_FALSE(attaching.empty());
+  EXPECT_TRUE(std::any_of(attaching.begin(), attaching.end(), [&](int v) { return v >= skeleton.vertices.rows(); }));
+  for (const int v : attaching) EXPECT_NEAR(written(v, 2), 0.0, 1e-5);
+}
+
+TEST_F(Cli, SeveralInputsAreRefusedWhereTheirOutputsWouldClash) {
+  fs::create_directories(path("out"));
+  fs::create_directories(path("other"));
+  write_mesh_atomic(path("other/skeleton.obj"), shapes::skeleton(1));
+  const auto refused = [&](const std::string& arguments, const std::string& reason) {
+    SCOPED_TRACE(arguments);
+    const CliRun result = run(arguments);
+    EXPECT_EQ(result.exit_code, 2) << result.stderr_text;
+    EXPECT_EQ(std::count(result.stderr_text.begin(), result.stderr_text.end(), '\n'), 1) << result.stderr_text;
+    EXPECT_NE(result.stderr_text.find(reason), std::string::npos) << result.stderr_text;
+    EXPECT_TRUE(fs::is_empty(path("out")));
+  };
+  refused(path("skeleton.obj") + " " + path("other/skeleton.obj") + " -o " + path("out"), "two inputs are named");
+  refused(path("skeleton.obj") + " -o " + path("missing"), "does not exist");
+  refused(path("skeleton.obj") + " " + path("skeleton.obj") + " " + path("out/a.obj"), "INPUT OUTPUT");
+  refused(path("skeleton.obj") + " -o " + folder_.string(), "over its own input");
+  refused(path("skeleton.obj") + " " + path("out/a.obj") + " --eye 0 0 0", "in front of the eye");
+}
+
 TEST_F(Cli, InputFrameMapsBackToTheModelsPlace) {
   ASSERT_EQ(run(path("skeleton.obj") + " " + path("out.obj") + " --quiet --frame input").exit_code, 0);
   const Mesh input = read_mesh(path("skeleton.obj"));
@@ -172,7 +219,7 @@ TEST_F(Cli, HandleFilesNamingMissingVerticesAreRefused) {
   write_text("none.json", R"({"something": []})");
   expect_refused(io + " --handles " + path("none.json"), "none of");
   expect_refused(io + " --handles " + path("absent.json"), "cannot open");
-  for (const char* start : {"0", "-0.5", "2.5", "\"far\"", "1e300"}) {
+  for (const char* start : {"0", "-0.5", "4.5", "\"far\"", "1e300"}) {
     write_text("start.json", std::string(R"({"attaching": [0], "depth_fit_start": )") + start + "}");
     expect_refused(io + " --handles " + path("start.json"), "depth_fit_start");
   }

@@ -105,7 +105,7 @@ TEST(StageBackHandles, KeepAwayFromVerticesBehindThePlane) {
   // A small ball behind the plane, beside the cap (so it does not hide the cap from the back)
   // and closer than v_d to part of it.
   const Mesh small = shapes::ellipsoid(3, Eigen::Vector3d::Constant(0.03), {0.13, 0.0, -0.04});
-  const Mesh scene = shapes::merge({big, small});
+  const Mesh scene = join_meshes({big, small});
   const Located alone = prepare(big), together = prepare(scene);
   const BackHandleParams params;
   const std::vector<int> lone = candidates_of(alone, params), near = candidates_of(together, params);

@@ -148,7 +148,7 @@ SphereOverSheet sphere_over_sheet() {
   const Mesh sheet = shapes::height_field(40, [](double x, double y) { return 0.02 * std::sin(3 * x) * std::cos(2 * y); });
   const Mesh ball = shapes::ellipsoid(3, Eigen::Vector3d::Constant(scene.radius), scene.centre);
   scene.sheet_vertices = sheet.vertices.rows();
-  scene.mesh = shapes::merge({sheet, ball});
+  scene.mesh = join_meshes({sheet, ball});
   return scene;
 }
 

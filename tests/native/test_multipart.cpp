@@ -176,7 +176,7 @@ TEST(MultiPart, CoincidentSeamsAreNeighbours) {
 TEST(MultiPart, NothingCutWhereCompressionCutsAThinFin) {
   // A thin fin beside the body and behind the reference point: seen from the front and from the
   // back alike, so compression cuts it away; the method must keep it.
-  const Mesh scene = shapes::merge({shapes::ellipsoid(3, {0.5, 0.7, 0.4}, {0, 0, 0}),
+  const Mesh scene = join_meshes({shapes::ellipsoid(3, {0.5, 0.7, 0.4}, {0, 0, 0}),
                                     shapes::ellipsoid(3, {0.35, 0.5, 0.01}, {0.95, 0.0, -0.3})});
   ReliefParams compress = at_alpha(0.5);
   compress.method = Method::Compress;

@@ -224,7 +224,7 @@ TEST(StageOperators, OutwardFaceSigns) {
   // Far from the origin, and with a part of each kind: the sign is decided per part.
   const Mesh outward = shapes::ellipsoid(2, {1.0, 0.5, 0.8}, {30.0, -20.0, 10.0});
   const Mesh inward = flipped(shapes::ellipsoid(2, {0.4, 0.4, 0.4}, {33.0, -20.0, 10.0}));
-  const Mesh both = shapes::merge({outward, inward});
+  const Mesh both = join_meshes({outward, inward});
   const std::vector<double> signs = signs_of(both);
   for (Eigen::Index f = 0; f < both.faces.rows(); ++f)
     EXPECT_EQ(signs[f], f < outward.faces.rows() ? 1.0 : -1.0) << "face " << f;

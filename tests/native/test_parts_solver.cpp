@@ -86,7 +86,7 @@ TouchingSpheres touching_spheres(double gap) {
   const Mesh left = shapes::ellipsoid(3, Eigen::Vector3d::Ones(), {-1.0, 0.0, 0.0});
   const Mesh right = shapes::ellipsoid(3, Eigen::Vector3d::Ones(), {1.0 + gap, 0.0, 0.0});
   scene.first = left.vertices.rows();
-  scene.mesh = shapes::merge({left, right});
+  scene.mesh = join_meshes({left, right});
   return scene;
 }
 

@@ -105,7 +105,7 @@ TEST(SolidBudget, ThinPartsCountAgainAndCanRefuseTheSolidBeforeItIsMeshed) {
     }
     slats.push_back(slat);
   }
-  const Mesh sheet = shapes::merge(slats);
+  const Mesh sheet = join_meshes(slats);
   const PrintParams print = kept(0.2);
   const Printable made = make_printable(sheet, along_minus_z(), print);
   const SolidFigures& f = made.solid_figures;

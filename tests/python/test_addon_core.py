@@ -155,3 +155,29 @@ def test_the_estimate_lines_read_the_dry_run():
 
 if __name__ == "__main__":
     sys.exit(pytest.main([__file__, "-q"]))
+
+
+def test_several_objects_join_into_the_engines_mesh_and_split_back():
+    vertices, faces = bumps(8)
+    other = vertices + 3.0
+    joined, triangles, counts = core.join_meshes([(vertices, faces), (other, faces[:5])])
+    assert counts == [len(vertices), len(other)]
+    assert np.array_equal(joined, np.concatenate([vertices, other]))
+    assert np.array_equal(triangles[len(faces):], faces[:5] + len(vertices))
+    # The engine's one relief of them comes back as one relief per object, each in its own indices.
+    made = _rilievo.make_relief(joined, triangles, alpha=0.4, threads=1)
+    parts = core.split_rows(made["vertices"], counts)
+    assert [len(part) for part in parts] == counts
+    handles = core.split_handles(made["handles"], counts)
+    assert all(0 <= i < count for part, count in zip(handles, counts) for name in core.GROUPS for i in part[name])
+    back = core.join_handles(handles, counts)
+    assert {name: sorted(back[name]) for name in core.GROUPS} == {name: sorted(made["handles"][name].tolist())
+                                                                 for name in core.GROUPS}
+
+
+def test_a_camera_clip_range_must_hold_the_object():
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (4, 6) for z in (-1, 1)], dtype=float)
+    eye, view = (0.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+    assert core.outside_clip(eye, view, corners, 0.1, 100.0) is None
+    assert "clip start" in core.outside_clip(eye, view, corners, 4.5, 100.0)
+    assert "clip end" in core.outside_clip(eye, view, corners, 0.1, 5.0)

@@ -41,6 +41,30 @@ def test_relief_arrays_and_report():
     assert np.abs(one["vertices"] - relief["vertices"]).max() < 1e-9
 
 
+def test_several_meshes_seen_from_an_eye_make_one_relief():
+    vertices, faces = bumps()
+    moved = vertices + np.array([np.ptp(vertices[:, 0]) * 1.2, 0.0, -0.3])
+    eye = (0.3, 0.2, 6.0)
+    scene = _rilievo.make_relief([(vertices, faces), (moved, faces.astype(np.int32))], eye=eye, alpha=0.4, threads=1,
+                                 frame="input")
+    assert [part.shape for part in scene["meshes"]] == [vertices.shape, moved.shape]
+    assert np.array_equal(np.concatenate(scene["meshes"]), scene["vertices"])
+    joined = _rilievo.make_relief(np.concatenate([vertices, moved]), np.concatenate([faces, faces + len(vertices)]),
+                                  eye=eye, alpha=0.4, threads=1, frame="input")
+    assert np.abs(joined["vertices"] - scene["vertices"]).max() < 1e-12
+    assert scene["report"]["frame"] == {"projection": "perspective", "eye": list(eye)}
+    # On its ray from the eye: the relief vertex and the input's in one direction from it.
+    model = np.concatenate([vertices, moved]) - eye
+    made = scene["vertices"] - eye
+    sine = np.linalg.norm(np.cross(model / np.linalg.norm(model, axis=1)[:, None],
+                                   made / np.linalg.norm(made, axis=1)[:, None]), axis=1)
+    assert sine.max() < 1e-12
+    with pytest.raises(ValueError, match="in front of the eye"):
+        _rilievo.make_relief([(vertices, faces)], eye=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="at least one"):
+        _rilievo.make_relief([])
+
+
 def test_faces_as_int32_and_handles_given():
     vertices, faces = bumps(20)
     first = _rilievo.make_relief(vertices, faces.astype(np.int32))
@@ -142,7 +166,7 @@ def test_solver_resolves_edited_handles_like_a_fresh_run():
     fresh = _rilievo.make_relief(vertices, faces, {**handles, "depth_fit_start": start})
     assert np.allclose(edited["depth"], fresh["depth"], rtol=0, atol=1e-8 * np.abs(fresh["depth"]).max())
     like_a_fresh_run(edited, _rilievo.make_relief(vertices, faces, handles))
-    for bad in (0.0, 2.5, float("nan"), "far", True):
+    for bad in (0.0, 4.5, float("nan"), "far", True):
         with pytest.raises(ValueError, match="depth_fit_start"):
             solver.resolve_handles({**handles, "depth_fit_start": bad})
     with pytest.raises(ValueError, match="does not exist"):

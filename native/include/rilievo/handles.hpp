@@ -10,7 +10,7 @@ struct HandleSets {
   std::vector<int> back;        // back handles that keep their interpolated target depth
   std::vector<int> attaching;   // handles moved onto the plane (target depth 0)
   std::vector<int> connection;  // handles that keep separate parts together
-  // The compression the depth fit starts from (in (0, 2]): a relief made from these handles is
+  // The compression the depth fit starts from (in (0, max_depth_fit_compression]): a relief made from these handles is
   // the one made where its search started, to rounding. None: a run predicts its start from α
   // (as a first run does), a re-solve of edited handles starts from the compression of the relief
   // it edits.
@@ -23,7 +23,7 @@ struct HandleSets {
 // indices outside [0, vertex_count) and a start that is not a number.
 HandleSets read_handles(const std::string& path, int vertex_count);
 
-// Throws InputError when handles.depth_fit_start is given and not a compression in (0, 2]: every
+// Throws InputError when handles.depth_fit_start is given and not a compression in (0, max_depth_fit_compression]: every
 // run and re-solve given handles checks it, wherever they came from (a file, Python).
 void validate_depth_fit_start(const HandleSets& handles);
 

@@ -24,4 +24,11 @@ Faces faces_from_rows(const std::vector<Eigen::Vector3i>& triangles);
 // Throws InputError unless the mesh has faces, finite coordinates and valid face indices.
 void validate_mesh(const Mesh& mesh);
 
+// Several meshes as one (a scene's objects made into one relief): their vertices in turn, each
+// mesh's faces renumbered to its own, so mesh k's vertex i is the joined vertex i plus the vertex
+// counts of the meshes before it.
+Mesh join_meshes(const std::vector<Mesh>& meshes);
+// One vertex count per mesh joined: the rows of the joined mesh (or of its relief) back in turn.
+std::vector<Vertices> split_vertices(const Vertices& joined, const std::vector<Eigen::Index>& counts);
+
 }  // namespace rilievo

@@ -11,6 +11,9 @@ namespace rilievo {
 struct FrameParams {
   Eigen::Vector3d view{0.0, 0.0, -1.0};
   std::optional<Eigen::Vector3d> up;  // default: +y, or +z when `view` is parallel to y
+  // A perspective view: the eye stands here and looks along `view` (the camera's axis). Every
+  // vertex then moves along its ray from the eye. None: orthographic, the viewer at infinity.
+  std::optional<Eigen::Vector3d> eye;
 };
 
 // Stage 1b: initial location [paper 3.1].
@@ -25,7 +28,7 @@ struct LocateParams {
 };
 
 // The largest compression the depth fit tries (beyond 1 the model is deepened before attaching).
-inline constexpr double max_depth_fit_compression = 2.0;
+inline constexpr double max_depth_fit_compression = 4.0;
 
 // Stage 2: back-handle candidates and voxel clustering [3.2].
 struct BackHandleParams {

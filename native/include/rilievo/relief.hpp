@@ -69,8 +69,13 @@ struct StageTime {
 struct Relief {
   Vertices vertices;      // input's vertex order; relief frame (z = 0 plane) or input frame
   Eigen::VectorXd depth;  // height above the plane, input units
-  Vertices reference;     // the input in the relief frame before compression, input units
+  // The input in the relief frame before compression, input units. Seen from an eye, the eye's
+  // projective frame: x, y where each ray meets the image plane, z the depth along the axis.
+  Vertices reference;
   Vertices located;       // the initial location (paper 3.1), before any deformation, same frame as `vertices`
+  // A perspective relief: the eye in the frame of `vertices`. Each vertex lies on the ray from it
+  // through the input's vertex.
+  std::optional<Eigen::Vector3d> eye;
   HandleSets handles;
   std::vector<int> guards;   // front-visible vertices the active set pinned onto the plane
   std::vector<int> raised;   // front-visible vertices the relief hid, pinned where they are seen again

@@ -35,7 +35,4 @@ Mesh figure(int subdivisions);
 // Many separate bones (thin ellipsoids) laid out as a skeleton, each touching its neighbours.
 Mesh skeleton(int subdivisions);
 
-// All parts in one mesh, vertex indices offset.
-Mesh merge(const std::vector<Mesh>& parts);
-
 }  // namespace rilievo::shapes

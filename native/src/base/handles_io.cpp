@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -61,8 +62,12 @@ HandleSets read_handles(const std::string& path, int vertex_count) {
 void validate_depth_fit_start(const HandleSets& handles) {
   if (!handles.depth_fit_start) return;
   const double start = *handles.depth_fit_start;
-  if (!(std::isfinite(start) && start > 0.0 && start <= max_depth_fit_compression))
-    throw InputError("the handles' depth_fit_start must be a compression in (0, 2], not " + std::to_string(start));
+  if (!(std::isfinite(start) && start > 0.0 && start <= max_depth_fit_compression)) {
+    char limit[32];
+    std::snprintf(limit, sizeof limit, "%g", max_depth_fit_compression);
+    throw InputError(std::string("the handles' depth_fit_start must be a compression in (0, ") + limit + "], not " +
+                     std::to_string(start));
+  }
 }
 
 }  // namespace rilievo

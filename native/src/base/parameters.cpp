@@ -116,6 +116,11 @@ std::vector<Parameter> make_table() {
                                                    "fixes the roll around the view; must not be parallel to it"),
                                          "+y, or +z when the view is along y"),
                              [](auto& run) -> auto& { return run.relief.frame.up; })));
+  add(developers_only(stored(unset_means(described("eye", Kind::Direction, "the eye", "Eye", "", "view", "",
+                                                   "a perspective view from this point, looking along the view: "
+                                                   "each vertex moves along its ray from the eye"),
+                                         "orthographic: the viewer at infinity"),
+                             [](auto& run) -> auto& { return run.relief.frame.eye; })));
 
   // The shape: depth and detail.
   add(stored(ranged(described("alpha", Kind::Number, "alpha", "Depth", "α", "shape", "",

@@ -49,12 +49,20 @@ double QualityReference::bytes() const {
 
 Quality measure_quality(const QualityInputs& in, const QualityReference& reference) {
   Quality quality;
-  const Vertices& reference_normals = reference.normals;
   const Vertices relief_normals = angle_weighted_normals(in.relief, in.faces);
+  Vertices seen_normals[2];
+  if (in.seen_reference) {
+    seen_normals[0] = angle_weighted_normals(*in.seen_reference, in.faces);
+    seen_normals[1] = angle_weighted_normals(*in.seen_relief, in.faces);
+  }
+  const Vertices& reference_normals = in.seen_reference ? seen_normals[0] : reference.normals;
+  const Vertices& relief_angle_normals = in.seen_reference ? seen_normals[1] : relief_normals;
   // The two rasterizations of the relief are independent: one runs on the other core. Only the
   // viewer's side of its visibility is measured.
   auto front_visible_task =
-      std::async(std::launch::async, [&] { return visible_by_rays(in.relief, in.faces, ray_offset, Facing::Front, *reference.cells); });
+      std::async(std::launch::async, [&] {
+        return visible_by_rays(in.relief_for_rays ? *in.relief_for_rays : in.relief, in.faces, ray_offset, Facing::Front, *reference.cells);
+      });
   const auto relief_map = normal_map(in.relief, in.faces, relief_normals, reference.grid);
   const std::vector<std::uint8_t> relief_front_visible = front_visible_task.get();
   const auto& reference_map = reference.normal_map;
@@ -67,8 +75,8 @@ Quality measure_quality(const QualityInputs& in, const QualityReference& referen
     if (!reference.front_visible[v]) continue;
     ++visible;
     // A vertex whose faces have no normal (all degenerate) has no angle to measure.
-    if (reference_normals.row(v).squaredNorm() > 0.5 && relief_normals.row(v).squaredNorm() > 0.5) {
-      angle_sum += std::acos(std::clamp(reference_normals.row(v).dot(relief_normals.row(v)), -1.0, 1.0));
+    if (reference_normals.row(v).squaredNorm() > 0.5 && relief_angle_normals.row(v).squaredNorm() > 0.5) {
+      angle_sum += std::acos(std::clamp(reference_normals.row(v).dot(relief_angle_normals.row(v)), -1.0, 1.0));
       ++angled;
     }
     kept += relief_front_visible[v];

@@ -19,6 +19,13 @@ struct QualityInputs {
   const Vertices& relief;
   const Eigen::VectorXd& uncut_depth;  // depth before a cut at the plane (the compress baseline's)
   const Faces& faces;
+  // Seen from an eye, the reference and the relief as they stand (on their rays): the mean normal
+  // angle is measured on them. And the relief with its z made for rays from the eye
+  // (for_rays_from_eye): its visibility is cast there. The other measures stay in the eye's
+  // frame, where rays are lines along z.
+  const Vertices* seen_reference = nullptr;
+  const Vertices* seen_relief = nullptr;
+  const Vertices* relief_for_rays = nullptr;
 };
 
 // A ray cast from a vertex towards the viewer starts this far off the surface (normalized units,
@@ -41,7 +48,8 @@ struct QualityReference {
   double bytes() const;
 };
 // `front_visible`, when given, is visible_by_rays(reference, faces, ray_offset, Facing::Front)
-// already, and `cells`, when given, face_grid(reference, faces).
+// already (seen from an eye, of the reference for rays from it), and `cells`, when given,
+// face_grid(reference, faces).
 QualityReference quality_reference(const Vertices& reference, const Faces& faces,
                                    std::vector<std::uint8_t> front_visible = {},
                                    std::shared_ptr<const FaceGrid> cells = nullptr);

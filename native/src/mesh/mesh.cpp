@@ -1,5 +1,7 @@
 #include <rilievo/mesh.hpp>
 
+#include <limits>
+#include <stdexcept>
 #include <string>
 
 namespace rilievo {
@@ -33,6 +35,34 @@ void validate_mesh(const Mesh& mesh) {
       if (mesh.faces(f, k) < 0 || mesh.faces(f, k) >= n)
         throw InputError("face " + std::to_string(f) + " names vertex " + std::to_string(mesh.faces(f, k)) +
                          ", which does not exist");
+}
+
+Mesh join_meshes(const std::vector<Mesh>& meshes) {
+  Eigen::Index vertices = 0, faces = 0;
+  for (const Mesh& mesh : meshes) vertices += mesh.vertices.rows(), faces += mesh.faces.rows();
+  if (vertices > std::numeric_limits<int>::max()) throw InputError("the meshes have more vertices together than an index holds");
+  Mesh joined;
+  joined.vertices.resize(vertices, 3);
+  joined.faces.resize(faces, 3);
+  Eigen::Index vertex = 0, face = 0;
+  for (const Mesh& mesh : meshes) {
+    joined.vertices.middleRows(vertex, mesh.vertices.rows()) = mesh.vertices;
+    joined.faces.middleRows(face, mesh.faces.rows()) = mesh.faces.array() + static_cast<int>(vertex);
+    vertex += mesh.vertices.rows();
+    face += mesh.faces.rows();
+  }
+  return joined;
+}
+
+std::vector<Vertices> split_vertices(const Vertices& joined, const std::vector<Eigen::Index>& counts) {
+  std::vector<Vertices> parts;
+  Eigen::Index first = 0;
+  for (const Eigen::Index count : counts) {
+    if (first + count > joined.rows()) throw std::invalid_argument("split_vertices: more vertices asked than joined");
+    parts.emplace_back(joined.middleRows(first, count));
+    first += count;
+  }
+  return parts;
 }
 
 }  // namespace rilievo

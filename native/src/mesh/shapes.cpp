@@ -156,28 +156,9 @@ Mesh ellipsoid(int subdivisions, const Eigen::Vector3d& radii, const Eigen::Vect
   return mesh;
 }
 
-Mesh merge(const std::vector<Mesh>& parts) {
-  Eigen::Index vertices = 0, faces = 0;
-  for (const Mesh& part : parts) {
-    vertices += part.vertices.rows();
-    faces += part.faces.rows();
-  }
-  Mesh mesh;
-  mesh.vertices.resize(vertices, 3);
-  mesh.faces.resize(faces, 3);
-  Eigen::Index v = 0, f = 0;
-  for (const Mesh& part : parts) {
-    mesh.vertices.middleRows(v, part.vertices.rows()) = part.vertices;
-    mesh.faces.middleRows(f, part.faces.rows()) = part.faces.array() + static_cast<int>(v);
-    v += part.vertices.rows();
-    f += part.faces.rows();
-  }
-  return mesh;
-}
-
 Mesh figure(int subdivisions) {
   const int k = subdivisions;
-  return merge({
+  return join_meshes({
       ellipsoid(k, {0.45, 0.7, 0.3}, {0.0, 0.0, 0.0}),       // body
       ellipsoid(k, {0.3, 0.32, 0.28}, {0.0, 0.98, 0.02}),    // head, resting on the body
       ellipsoid(k, {0.12, 0.55, 0.12}, {-0.55, 0.05, 0.1}),  // arms, against the body's sides
@@ -201,7 +182,7 @@ Mesh skeleton(int subdivisions) {
     bones.push_back(ellipsoid(k, {0.045, 0.28, 0.045}, {x, -0.38, -0.12}));
   }
   bones.push_back(ellipsoid(k, {0.22, 0.14, 0.12}, {1.22, 0.62, 0.0}));  // skull at the spine's end
-  return merge(bones);
+  return join_meshes(bones);
 }
 
 }  // namespace rilievo::shapes

@@ -130,7 +130,13 @@ DepthFit fit_depth(ReliefSolver& solver, double depth) {
   fit.alpha = alpha;
   solver.measure_quality();  // of the relief found, not of every step on the way
   fit.vertices = solver.relief().vertices;
-  fit.vertices.col(2) *= fit.correction;
+  const std::optional<Eigen::Vector3d>& eye = solver.relief().eye;
+  for (Eigen::Index v = 0; v < fit.vertices.rows(); ++v) {
+    const double z = fit.vertices(v, 2);
+    // Seen from an eye, the height changes along the vertex's ray, which keeps it where it is seen.
+    if (eye) fit.vertices.row(v) = eye->transpose() + (fit.vertices.row(v) - eye->transpose()) * ((eye->z() - fit.correction * z) / (eye->z() - z));
+    else fit.vertices(v, 2) = fit.correction * z;
+  }
   return fit;
 }
 

@@ -251,10 +251,21 @@ void ReliefSolver::State::locate_model() {
   // files are.
   const bool same_as_input = prepared.surface.same_as(mesh);
   if (solves() || same_as_input) located.cells = std::make_shared<const FaceGrid>(face_grid(located.reference, prepared.surface.faces()));
-  if (solves()) located.seen = visible_by_rays(located.reference, prepared.surface.faces(), ray_offset, Facing::Front, *located.cells);
-  located.compared_with = quality_reference(prepared.surface.on_input(located.reference), mesh.faces,
-                                            same_as_input ? located.seen : std::vector<std::uint8_t>{},
-                                            same_as_input ? located.cells : nullptr);
+  // Seen from an eye, what it sees is found by exact rays from it (for_rays_from_eye), on the
+  // same face grid: x and y are the frame's.
+  const ReliefFrame& frame = prepared.surface.frame;
+  const double plane_z = located.location.reference_z;
+  if (solves())
+    located.seen = visible_by_rays(for_rays_from_eye(frame, located.reference, plane_z), prepared.surface.faces(), ray_offset,
+                                   Facing::Front, *located.cells);
+  const Vertices input_reference = prepared.surface.on_input(located.reference);
+  std::vector<std::uint8_t> input_seen = same_as_input ? located.seen : std::vector<std::uint8_t>{};
+  std::shared_ptr<const FaceGrid> input_cells = same_as_input ? located.cells : nullptr;
+  if (frame.eye && input_seen.empty()) {
+    input_cells = std::make_shared<const FaceGrid>(face_grid(input_reference, mesh.faces));
+    input_seen = visible_by_rays(for_rays_from_eye(frame, input_reference, plane_z), mesh.faces, ray_offset, Facing::Front, *input_cells);
+  }
+  located.compared_with = quality_reference(input_reference, mesh.faces, std::move(input_seen), std::move(input_cells));
   if (solves()) {
     // Weighted by what the viewer sees, so assembled once that is known.
     kept.system = attachment_system(prepared.surface, params.method, params.solve, located.location.visibility.from_front,
@@ -517,7 +528,21 @@ void ReliefSolver::State::measure() {
   const Vertices input_reference = prepared.surface.on_input(located.reference), input_relief = prepared.surface.on_input(relief_normalized);
   Eigen::VectorXd input_uncut(input_relief.rows());
   for (Eigen::Index v = 0; v < input_uncut.size(); ++v) input_uncut[v] = uncut[prepared.surface.weld.representative[v]];
-  relief.quality = rilievo::measure_quality({input_reference, input_relief, input_uncut, mesh.faces}, *located.compared_with);
+  QualityInputs inputs{input_reference, input_relief, input_uncut, mesh.faces};
+  // Seen from an eye, the normals the viewer sees are those of the model and the relief as they
+  // stand, not those of the eye's projective frame.
+  Vertices seen_reference, seen_relief, relief_for_rays;
+  const ReliefFrame& frame = prepared.surface.frame;
+  if (frame.eye) {
+    const double plane_z = located.location.reference_z;
+    seen_reference = from_normalized(frame, input_reference, plane_z, OutputFrame::Relief);
+    seen_relief = from_normalized(frame, input_relief, plane_z, OutputFrame::Relief);
+    relief_for_rays = for_rays_from_eye(frame, input_relief, plane_z);
+    inputs.seen_reference = &seen_reference;
+    inputs.seen_relief = &seen_relief;
+    inputs.relief_for_rays = &relief_for_rays;
+  }
+  relief.quality = rilievo::measure_quality(inputs, *located.compared_with);
   relief.quality.connection_stretch = connection_stretch(relief_normalized, pairs(), prepared.facts.epsilon);
   if (solves()) {
     // Linked vertices are held too (softly): a first-order solve leaves residual there as well.
@@ -541,6 +566,7 @@ void ReliefSolver::State::finish() {
   }
   relief.vertices = from_normalized(frame, relief_normalized, located.location.reference_z, params.output_frame);
   relief.located = from_normalized(frame, at_alpha, located.location.reference_z, params.output_frame);
+  if (frame.eye) relief.eye = eye_in_output(frame, located.location.reference_z, params.output_frame);
   relief.depth = relief_normalized.col(2) / frame.scale;
   relief.reference = input_reference / frame.scale;
   relief.handles = {prepared.surface.to_input(selected.handles.back), prepared.surface.to_input(selected.handles.attaching),
