@@ -199,20 +199,19 @@ def view_up_and_eye(context, settings, objects):
             raise ValueError("the scene has no camera: add one, or take the view from the viewport or an axis")
         view, up = core.view_from_rotation(np.array(camera.matrix_world.to_3x3()))
         eye = np.array(camera.matrix_world.translation, dtype=float)
-        for obj in objects:
-            corners = np.array([obj.matrix_world @ Vector(corner) for corner in obj.bound_box])
+        boxes = {obj.name: np.array([obj.matrix_world @ Vector(corner) for corner in obj.bound_box]) for obj in objects}
+        for name, corners in boxes.items():
             if core.looks_away(eye, view, corners):
-                raise ValueError(f"the camera '{camera.name}' looks away from '{obj.name}'")
+                raise ValueError(f"the camera '{camera.name}' looks away from '{name}'")
         if camera.type != "CAMERA" or camera.data.type == "ORTHO":
             return view, up, None
         if camera.data.type != "PERSP":
             raise ValueError(f"the camera '{camera.name}' is panoramic: Rilievo takes perspective and orthographic "
                              f"cameras")
-        for obj in objects:
-            corners = np.array([obj.matrix_world @ Vector(corner) for corner in obj.bound_box])
+        for name, corners in boxes.items():
             clipped = core.outside_clip(eye, view, corners, camera.data.clip_start, camera.data.clip_end)
             if clipped:
-                raise ValueError(f"'{obj.name}' {clipped} of '{camera.name}'")
+                raise ValueError(f"'{name}' {clipped} of '{camera.name}'")
         return view, up, tuple(float(c) for c in eye)
     if settings.view_source == "VIEWPORT":
         region = getattr(context, "region_data", None) or viewport_region(context)

@@ -31,19 +31,23 @@ py::dict resolved(ReliefSolver& solver, py::kwargs& options, Resolve&& resolve) 
   return to_python(solver.relief());
 }
 
+// make_relief's run on `mesh`, the keywords read and the GIL released around it.
+Relief relief_of(const Mesh& mesh, const py::object& handles, py::kwargs& options) {
+  const StageObserver observer(options);
+  const ReliefParams params = run_parameters_from(options, false).relief;
+  const std::optional<HandleSets> given = handles_from(handles);
+  Relief relief;
+  run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
+  return relief;
+}
+
 }  // namespace
 
 void bind_relief(py::module_& module) {
   module.def(
       "make_relief",
       [](VertexArray vertices, FaceArray faces, py::object handles, py::kwargs options) {
-        const Mesh mesh = mesh_from(vertices, faces);
-        const StageObserver observer(options);
-        const ReliefParams params = run_parameters_from(options, false).relief;
-        const std::optional<HandleSets> given = handles_from(handles);
-        Relief relief;
-        run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
-        return to_python(relief);
+        return to_python(relief_of(mesh_from(vertices, faces), handles, options));
       },
       py::arg("vertices"), py::arg("faces"), py::arg("handles") = py::none(),
       R"(Make a relief of a triangle mesh.
@@ -68,12 +72,7 @@ RuntimeError naming the stage that failed, Cancelled when cancel was set.)");
           counts.push_back(parts.back().vertices.rows());
         }
         if (parts.empty()) throw InputError("make_relief needs at least one (vertices, faces) pair");
-        const Mesh mesh = join_meshes(parts);
-        const StageObserver observer(options);
-        const ReliefParams params = run_parameters_from(options, false).relief;
-        const std::optional<HandleSets> given = handles_from(handles);
-        Relief relief;
-        run_released(observer, [&](const ProgressFn& progress) { relief = make_relief(mesh, params, given, progress); });
+        const Relief relief = relief_of(join_meshes(parts), handles, options);
         py::dict result = to_python(relief);
         py::list each;
         for (const Vertices& vertices : split_vertices(relief.vertices, counts)) each.append(rows_of(vertices));

@@ -33,30 +33,27 @@ std::vector<Eigen::Vector3f> normal_map(const Vertices& positions, const Faces& 
 }
 
 QualityReference quality_reference(const Vertices& reference, const Faces& faces, std::vector<std::uint8_t> front_visible,
-                                   std::shared_ptr<const FaceGrid> cells) {
+                                   std::shared_ptr<const FaceGrid> cells, const Vertices* seen) {
   if (!cells) cells = std::make_shared<const FaceGrid>(face_grid(reference, faces));
   if (front_visible.empty()) front_visible = visible_by_rays(reference, faces, ray_offset, Facing::Front, *cells);
   QualityReference made{angle_weighted_normals(reference, faces), std::move(front_visible), make_grid(reference, 512), {},
                         std::move(cells), vertex_adjacency(static_cast<int>(reference.rows()), faces)};
   made.normal_map = normal_map(reference, faces, made.normals, made.grid);
+  if (seen) made.seen_normals = angle_weighted_normals(*seen, faces);
   return made;
 }
 
 double QualityReference::bytes() const {
-  return bytes_of(normals) + bytes_of(front_visible) + bytes_of(normal_map) + (cells ? cells->bytes() : 0.0) +
+  return bytes_of(normals) + bytes_of(seen_normals) + bytes_of(front_visible) + bytes_of(normal_map) + (cells ? cells->bytes() : 0.0) +
          bytes_of(adjacency.offsets) + bytes_of(adjacency.neighbors);
 }
 
 Quality measure_quality(const QualityInputs& in, const QualityReference& reference) {
   Quality quality;
   const Vertices relief_normals = angle_weighted_normals(in.relief, in.faces);
-  Vertices seen_normals[2];
-  if (in.seen_reference) {
-    seen_normals[0] = angle_weighted_normals(*in.seen_reference, in.faces);
-    seen_normals[1] = angle_weighted_normals(*in.seen_relief, in.faces);
-  }
-  const Vertices& reference_normals = in.seen_reference ? seen_normals[0] : reference.normals;
-  const Vertices& relief_angle_normals = in.seen_reference ? seen_normals[1] : relief_normals;
+  const Vertices seen_relief_normals = in.seen_relief ? angle_weighted_normals(*in.seen_relief, in.faces) : Vertices();
+  const Vertices& reference_normals = in.seen_relief ? reference.seen_normals : reference.normals;
+  const Vertices& relief_angle_normals = in.seen_relief ? seen_relief_normals : relief_normals;
   // The two rasterizations of the relief are independent: one runs on the other core. Only the
   // viewer's side of its visibility is measured.
   auto front_visible_task =

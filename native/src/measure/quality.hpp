@@ -19,11 +19,10 @@ struct QualityInputs {
   const Vertices& relief;
   const Eigen::VectorXd& uncut_depth;  // depth before a cut at the plane (the compress baseline's)
   const Faces& faces;
-  // Seen from an eye, the reference and the relief as they stand (on their rays): the mean normal
-  // angle is measured on them. And the relief with its z made for rays from the eye
-  // (for_rays_from_eye): its visibility is cast there. The other measures stay in the eye's
+  // Seen from an eye, the relief as it stands (on its rays): the mean normal angle is measured on
+  // it, against QualityReference::seen_normals. And the relief with its z made for rays from the
+  // eye (for_rays_from_eye): its visibility is cast there. The other measures stay in the eye's
   // frame, where rays are lines along z.
-  const Vertices* seen_reference = nullptr;
   const Vertices* seen_relief = nullptr;
   const Vertices* relief_for_rays = nullptr;
 };
@@ -45,14 +44,16 @@ struct QualityReference {
   std::vector<Eigen::Vector3f> normal_map;
   std::shared_ptr<const FaceGrid> cells;
   Adjacency adjacency;
+  Vertices seen_normals;  // seen from an eye: the normals of the reference as it stands; else empty
   double bytes() const;
 };
 // `front_visible`, when given, is visible_by_rays(reference, faces, ray_offset, Facing::Front)
 // already (seen from an eye, of the reference for rays from it), and `cells`, when given,
 // face_grid(reference, faces).
+// `seen`, when given, is the reference as it stands seen from an eye (seen_normals are its).
 QualityReference quality_reference(const Vertices& reference, const Faces& faces,
                                    std::vector<std::uint8_t> front_visible = {},
-                                   std::shared_ptr<const FaceGrid> cells = nullptr);
+                                   std::shared_ptr<const FaceGrid> cells = nullptr, const Vertices* seen = nullptr);
 
 // All measures but cusp_share and connection_stretch.
 Quality measure_quality(const QualityInputs& inputs, const QualityReference& reference);

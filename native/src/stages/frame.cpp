@@ -26,6 +26,9 @@ Vertices projected(const ReliefFrame& frame, const Vertices& input) {
   return out;
 }
 
+// The plane's z around the eye (input units; −z is its depth along the axis).
+double plane_around_eye(const ReliefFrame& frame, double plane_z) { return plane_z / frame.scale + frame.center.z(); }
+
 }  // namespace
 
 ReliefFrame make_frame(const Vertices& input, const FrameParams& params) {
@@ -89,7 +92,7 @@ Vertices from_normalized(const ReliefFrame& frame, const Vertices& relief, doubl
     return (scaled * frame.rotation).rowwise() + frame.center.transpose();
   }
   // Around the eye: each row's depth, and the image-plane point shrunk or grown to that depth.
-  const double plane = plane_z / frame.scale + frame.center.z();
+  const double plane = plane_around_eye(frame, plane_z);
   Vertices around = scaled;
   for (Eigen::Index v = 0; v < around.rows(); ++v) {
     const double z = scaled(v, 2) + plane;
@@ -108,7 +111,7 @@ Vertices from_normalized(const ReliefFrame& frame, const Vertices& relief, doubl
 Vertices for_rays_from_eye(const ReliefFrame& frame, const Vertices& relief, double plane_z) {
   if (!frame.eye) return relief;
   Vertices rays = relief;
-  const double plane = plane_z / frame.scale + frame.center.z();
+  const double plane = plane_around_eye(frame, plane_z);
   for (Eigen::Index v = 0; v < rays.rows(); ++v) {
     const double depth = -(relief(v, 2) / frame.scale + plane);  // along the axis, input units
     rays(v, 2) = frame.scale * frame.image_depth * frame.image_depth / depth;
@@ -118,7 +121,7 @@ Vertices for_rays_from_eye(const ReliefFrame& frame, const Vertices& relief, dou
 
 Eigen::Vector3d eye_in_output(const ReliefFrame& frame, double plane_z, OutputFrame output) {
   if (output == OutputFrame::Input) return *frame.eye;
-  return {0.0, 0.0, -(plane_z / frame.scale + frame.center.z())};
+  return {0.0, 0.0, -plane_around_eye(frame, plane_z)};
 }
 
 }  // namespace rilievo

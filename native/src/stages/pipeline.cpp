@@ -265,7 +265,10 @@ void ReliefSolver::State::locate_model() {
     input_cells = std::make_shared<const FaceGrid>(face_grid(input_reference, mesh.faces));
     input_seen = visible_by_rays(for_rays_from_eye(frame, input_reference, plane_z), mesh.faces, ray_offset, Facing::Front, *input_cells);
   }
-  located.compared_with = quality_reference(input_reference, mesh.faces, std::move(input_seen), std::move(input_cells));
+  const Vertices seen_reference =
+      frame.eye ? from_normalized(frame, input_reference, plane_z, OutputFrame::Relief) : Vertices();
+  located.compared_with = quality_reference(input_reference, mesh.faces, std::move(input_seen), std::move(input_cells),
+                                            frame.eye ? &seen_reference : nullptr);
   if (solves()) {
     // Weighted by what the viewer sees, so assembled once that is known.
     kept.system = attachment_system(prepared.surface, params.method, params.solve, located.location.visibility.from_front,
@@ -529,16 +532,14 @@ void ReliefSolver::State::measure() {
   Eigen::VectorXd input_uncut(input_relief.rows());
   for (Eigen::Index v = 0; v < input_uncut.size(); ++v) input_uncut[v] = uncut[prepared.surface.weld.representative[v]];
   QualityInputs inputs{input_reference, input_relief, input_uncut, mesh.faces};
-  // Seen from an eye, the normals the viewer sees are those of the model and the relief as they
-  // stand, not those of the eye's projective frame.
-  Vertices seen_reference, seen_relief, relief_for_rays;
+  // Seen from an eye, the normals the viewer sees are those of the relief as it stands (and of the
+  // model, kept with the quality reference), not those of the eye's projective frame.
+  Vertices seen_relief, relief_for_rays;
   const ReliefFrame& frame = prepared.surface.frame;
   if (frame.eye) {
     const double plane_z = located.location.reference_z;
-    seen_reference = from_normalized(frame, input_reference, plane_z, OutputFrame::Relief);
     seen_relief = from_normalized(frame, input_relief, plane_z, OutputFrame::Relief);
     relief_for_rays = for_rays_from_eye(frame, input_relief, plane_z);
-    inputs.seen_reference = &seen_reference;
     inputs.seen_relief = &seen_relief;
     inputs.relief_for_rays = &relief_for_rays;
   }
